@@ -1,13 +1,14 @@
 //! Micro-benchmarks of the pieces every step is made of, to set the cost of solver
 //! overhead against the work that cannot be avoided: one Rosenbrock step on HIRES,
 //! the Jacobian evaluation and LU factorisation of the grinder's phase-II DAE
-//! iteration matrix, one event location on dense output, and one BDF step on
-//! HIRES.
+//! iteration matrix, one event location on dense output, one BDF step and one
+//! BDF Newton (corrector) iteration on HIRES.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 use stickslip_benches::{model, model_with};
 use stickslip_solvers::linalg::{DenseMatrix, Lu};
+use stickslip_solvers::methods::bdf::Bdf;
 use stickslip_solvers::{registry, Direction, EventLocator, EventOptions, EventSet, OdeProblem, Options, Stepper};
 
 fn rosenbrock_step(c: &mut Criterion) {
@@ -113,5 +114,20 @@ fn bdf_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, rosenbrock_step, grinder_lu, event_location, bdf_step);
+/// One simplified Newton iteration of the own BDF on HIRES (one RHS, the
+/// residual, one solve with the current LU, the update and its WRMS norm),
+/// taken at the point reached after 200 steps at rtol 1e-8.
+fn bdf_newton_iteration(c: &mut Criterion) {
+    let inst = model("hires");
+    let mut s = Bdf::new(inst.problem, inst.t0, &inst.y0, Options::new(1e-8, 1e-12)).unwrap();
+    s.set_stop_time(Some(inst.t_end));
+    for _ in 0..200 {
+        s.step().unwrap();
+    }
+    c.bench_function("kernels/newton-iteration/bdf/hires", |b| {
+        b.iter(|| black_box(s.corrector_iteration()).unwrap());
+    });
+}
+
+criterion_group!(benches, rosenbrock_step, grinder_lu, event_location, bdf_step, bdf_newton_iteration);
 criterion_main!(benches);

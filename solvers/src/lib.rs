@@ -25,6 +25,7 @@ pub mod methods;
 pub mod norm;
 pub mod options;
 pub mod problem;
+mod small_lu;
 pub mod stats;
 pub mod stepper;
 

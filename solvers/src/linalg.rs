@@ -1,14 +1,17 @@
 //! Dense matrices and a reusable LU factorisation.
 //!
 //! The matrix type is a plain column-major buffer so that problem code does not
-//! depend on a linear-algebra crate; the factorisation itself is faer's partial
-//! pivoting LU, run in place on a buffer allocated once, so that refactorising
-//! in the step loop allocates nothing.
+//! depend on a linear-algebra crate. The factorisation is a partial-pivoting LU
+//! on buffers allocated once, so that refactorising in the step loop allocates
+//! nothing: faer's above [`SMALL_SOLVE`] unknowns, a direct row-major one
+//! (`small_lu`) below, where faer's set-up costs more than the arithmetic.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::{MatMut, MatRef, Par};
 use std::ops::{Index, IndexMut};
+
+use crate::small_lu;
 
 /// A square or rectangular dense matrix stored column by column.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,60 +154,13 @@ pub struct Lu {
     stack: MemBuffer,
     /// Scratch of length `n` for the small-matrix solve.
     work: Vec<f64>,
+    /// Row-major copy of the small-matrix factors, so that both substitutions
+    /// are contiguous dot products (no stores in the inner loop).
+    rows: Vec<f64>,
     factored: bool,
 }
 
-/// Up to this dimension [`Lu::factor`] and [`Lu::solve_in_place`] work directly
-/// on the column-major buffer instead of calling faer, whose general routines
-/// cost ~5600 instructions per factorisation and ~2000 per solve of an 8 × 8
-/// system (70 % of a rodas5p run on HIRES, by callgrind; docs/performance.md).
-pub const SMALL_SOLVE: usize = 64;
-
-/// In-place LU with partial pivoting (largest magnitude in the column, first on
-/// ties) of the column-major `n × n` matrix `a`, in faer's layout: `P A = L U`,
-/// unit lower `L` below the diagonal, `U` on and above it, row `i` of `P A` is row
-/// `perm[i]` of `A`, and `perm_inv` is its inverse. A zero pivot leaves its column
-/// unscaled (the caller reports it as singular).
-fn factor_small(n: usize, a: &mut [f64], perm: &mut [usize], perm_inv: &mut [usize]) {
-    for (i, p) in perm.iter_mut().enumerate() {
-        *p = i;
-    }
-    for k in 0..n {
-        let col = &a[k * n..(k + 1) * n];
-        let mut p = k;
-        let mut best = col[k].abs();
-        for (i, v) in col.iter().enumerate().skip(k + 1) {
-            if v.abs() > best {
-                best = v.abs();
-                p = i;
-            }
-        }
-        if p != k {
-            for j in 0..n {
-                a.swap(j * n + k, j * n + p);
-            }
-            perm.swap(k, p);
-        }
-        let d = a[k * n + k];
-        if d == 0.0 {
-            continue;
-        }
-        let (left, right) = a.split_at_mut((k + 1) * n);
-        let lk = &mut left[k * n + k + 1..];
-        for l in lk.iter_mut() {
-            *l /= d;
-        }
-        for cj in right.chunks_exact_mut(n) {
-            let akj = cj[k];
-            for (c, &l) in cj[k + 1..].iter_mut().zip(lk.iter()) {
-                *c -= l * akj;
-            }
-        }
-    }
-    for (i, &p) in perm.iter().enumerate() {
-        perm_inv[p] = i;
-    }
-}
+pub use crate::small_lu::SMALL_SOLVE;
 
 impl std::fmt::Debug for Lu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -224,6 +180,7 @@ impl Lu {
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
             work: vec![0.0; n],
+            rows: if n <= SMALL_SOLVE { vec![0.0; n * n] } else { Vec::new() },
             factored: false,
         }
     }
@@ -253,12 +210,12 @@ impl Lu {
         let (mat, perm, perm_inv) = (&mut self.lu, &mut self.perm, &mut self.perm_inv);
         let n = mat.nrows;
         if n <= SMALL_SOLVE {
-            factor_small(n, &mut mat.data, perm, perm_inv);
+            small_lu::factor(n, &mat.data, &mut self.rows, perm, perm_inv);
         } else {
             let _ = factor::lu_in_place(mat.as_faer_mut(), perm, perm_inv, Par::Seq, stack, Default::default());
         }
         for i in 0..n {
-            let d = self.lu[(i, i)];
+            let d = if n <= SMALL_SOLVE { self.rows[i * n + i] } else { self.lu[(i, i)] };
             if d == 0.0 || !d.is_finite() {
                 return Err(Singular);
             }
@@ -282,7 +239,7 @@ impl Lu {
         debug_assert!(self.factored, "solve before factor");
         let n = self.lu.nrows;
         if n <= SMALL_SOLVE {
-            self.solve_small(b);
+            small_lu::solve(n, &self.rows, &self.perm, &mut self.work, b);
             return;
         }
         let lu = self.lu.as_faer();
@@ -290,33 +247,6 @@ impl Lu {
         let stack = MemStack::new(&mut self.stack);
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         solve::solve_in_place(lu, lu, perm, rhs, Par::Seq, stack);
-    }
-
-    /// `P A = L U`: `x = U⁻¹ L⁻¹ P b` by column-oriented substitution on the
-    /// column-major factors (unit lower `L`, upper `U`, both in `self.lu`).
-    fn solve_small(&mut self, b: &mut [f64]) {
-        let n = self.lu.nrows;
-        let a = &self.lu.data;
-        let w = &mut self.work;
-        for (wi, &p) in w.iter_mut().zip(&self.perm) {
-            *wi = b[p];
-        }
-        for j in 0..n {
-            let xj = w[j];
-            let col = &a[j * n..(j + 1) * n];
-            for (wi, &l) in w[j + 1..].iter_mut().zip(&col[j + 1..]) {
-                *wi -= l * xj;
-            }
-        }
-        for j in (0..n).rev() {
-            let col = &a[j * n..(j + 1) * n];
-            w[j] /= col[j];
-            let xj = w[j];
-            for (wi, &u) in w[..j].iter_mut().zip(&col[..j]) {
-                *wi -= u * xj;
-            }
-        }
-        b.copy_from_slice(w);
     }
 }
 
@@ -350,7 +280,7 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        for n in [1, 2, 3, 8, 13, SMALL_SOLVE] {
+        for n in [1, 2, 3, 8, 13, SMALL_SOLVE, SMALL_SOLVE + 1] {
             let mut a = DenseMatrix::zeros(n, n);
             for v in a.as_mut_slice() {
                 *v = rand();
@@ -360,10 +290,21 @@ mod tests {
             lu.factor_from(&a).unwrap();
             let mut x = b.clone();
             lu.solve_in_place(&mut x);
+            // faer's own factorisation and solve of the same system.
             let mut y = b.clone();
-            let perm = faer::perm::PermRef::new_checked(&lu.perm, &lu.perm_inv, n);
+            let mut f = a.clone();
+            let (mut fp, mut fpi) = (vec![0usize; n], vec![0usize; n]);
+            let _ = factor::lu_in_place(
+                f.as_faer_mut(),
+                &mut fp,
+                &mut fpi,
+                Par::Seq,
+                MemStack::new(&mut lu.stack),
+                Default::default(),
+            );
+            let perm = faer::perm::PermRef::new_checked(&fp, &fpi, n);
             let stack = MemStack::new(&mut lu.stack);
-            let f = lu.lu.as_faer();
+            let f = f.as_faer();
             solve::solve_in_place(f, f, perm, MatMut::from_column_major_slice_mut(&mut y, n, 1), Par::Seq, stack);
             let scale = y.iter().fold(1.0f64, |m, v| m.max(v.abs()));
             for (p, q) in x.iter().zip(&y) {
@@ -402,7 +343,8 @@ mod tests {
             assert_eq!(lu.perm, perm, "n = {n}");
             assert_eq!(lu.perm_inv, perm_inv, "n = {n}");
             let scale = f.as_slice().iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            for (p, q) in lu.lu.as_slice().iter().zip(f.as_slice()) {
+            for (k, q) in f.as_slice().iter().enumerate() {
+                let p = lu.rows[(k % n) * n + k / n];
                 assert!((p - q).abs() <= 1e-11 * scale, "n = {n}: {p} vs {q}");
             }
         }

@@ -1,8 +1,9 @@
 //! A reusable partial-pivoting LU factorisation of a complex `n × n` matrix.
 //!
 //! The complex counterpart of [`crate::linalg::Lu`]: faer's in-place partial-pivoting
-//! LU for [`c64`], with the matrix, the permutations and faer's scratch memory
-//! allocated once at construction, so that refactorising and solving in a step loop
+//! LU for [`c64`] above [`SMALL_SOLVE`] unknowns and the direct row-major one
+//! below, with the matrix, the factors, the permutations and faer's scratch
+//! memory allocated once at construction, so that refactorising and solving in a step loop
 //! allocate nothing. Used by Radau IIA, whose simplified Newton iteration decouples
 //! into one real and one complex linear system per iteration.
 
@@ -13,6 +14,7 @@ use faer::{MatMut, MatRef, Par};
 pub use faer::c64;
 
 use crate::linalg::Singular;
+use crate::small_lu::{self, SMALL_SOLVE};
 
 /// A partial-pivoting LU factorisation of a complex `n × n` matrix stored column by
 /// column, with all work space allocated at construction.
@@ -22,6 +24,9 @@ pub struct ComplexLu {
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     stack: MemBuffer,
+    /// Row-major factors and solve scratch for `n <= SMALL_SOLVE`.
+    rows: Vec<c64>,
+    work: Vec<c64>,
     factored: bool,
 }
 
@@ -43,6 +48,8 @@ impl ComplexLu {
             perm: vec![0; n],
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
+            rows: vec![c64::new(0.0, 0.0); if n <= SMALL_SOLVE { n * n } else { 0 }],
+            work: vec![c64::new(0.0, 0.0); n],
             factored: false,
         }
     }
@@ -83,11 +90,16 @@ impl ComplexLu {
             return Err(Singular);
         }
         let n = self.n;
-        let stack = MemStack::new(&mut self.stack);
-        let mat = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
-        let _ = factor::lu_in_place(mat, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
+        let small = n <= SMALL_SOLVE;
+        if small {
+            small_lu::factor(n, &self.lu, &mut self.rows, &mut self.perm, &mut self.perm_inv);
+        } else {
+            let stack = MemStack::new(&mut self.stack);
+            let mat = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
+            let _ = factor::lu_in_place(mat, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
+        }
         for i in 0..n {
-            let d = self.lu[i * n + i];
+            let d = if small { self.rows[i * n + i] } else { self.lu[i * n + i] };
             if (d.re == 0.0 && d.im == 0.0) || !(d.re.is_finite() && d.im.is_finite()) {
                 return Err(Singular);
             }
@@ -101,6 +113,10 @@ impl ComplexLu {
         debug_assert!(self.factored, "solve before factor");
         debug_assert_eq!(b.len(), self.n);
         let n = self.n;
+        if n <= SMALL_SOLVE {
+            small_lu::solve(n, &self.rows, &self.perm, &mut self.work, b);
+            return;
+        }
         let lu = MatRef::from_column_major_slice(&self.lu, n, n);
         let perm = faer::perm::PermRef::new_checked(&self.perm, &self.perm_inv, n);
         let stack = MemStack::new(&mut self.stack);
@@ -164,5 +180,46 @@ mod tests {
         let mut b = [c64::new(2.0, 0.0), c64::new(0.0, 4.0)];
         lu.solve_in_place(&mut b);
         assert!((b[0] - c64::new(1.0, -1.0)).norm() < 1e-15 && (b[1] - c64::new(2.0, 0.0)).norm() < 1e-15);
+    }
+
+    /// The direct small-matrix path (n <= SMALL_SOLVE) and faer's path (above)
+    /// both solve random complex systems to a small residual, and the direct
+    /// path agrees with faer's factorisation of the same matrix.
+    #[test]
+    fn small_path_matches_faer_and_both_solve() {
+        let mut seed = 0x853c_49e6_748f_ea9bu64;
+        let mut rand = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [1, 2, 3, 8, 24, SMALL_SOLVE, SMALL_SOLVE + 1] {
+            let a: Vec<c64> = (0..n * n).map(|_| c64::new(rand(), rand())).collect();
+            let b: Vec<c64> = (0..n).map(|_| c64::new(rand(), rand())).collect();
+            let mut lu = ComplexLu::new(n);
+            lu.matrix_mut().copy_from_slice(&a);
+            lu.factor().unwrap();
+            let mut x = b.clone();
+            lu.solve_in_place(&mut x);
+            let scale = x.iter().fold(1.0f64, |m, v| m.max(v.norm()));
+            for (r, bi) in mul(&a, n, &x).iter().zip(&b) {
+                assert!((r - bi).norm() <= 1e-10 * scale, "n = {n}: residual {}", (r - bi).norm());
+            }
+            // faer on the same matrix.
+            let mut f = a.clone();
+            let (mut p, mut pi) = (vec![0usize; n], vec![0usize; n]);
+            let mat = MatMut::from_column_major_slice_mut(&mut f, n, n);
+            let _ =
+                factor::lu_in_place(mat, &mut p, &mut pi, Par::Seq, MemStack::new(&mut lu.stack), Default::default());
+            let mut y = b.clone();
+            let fr = MatRef::from_column_major_slice(&f, n, n);
+            let perm = faer::perm::PermRef::new_checked(&p, &pi, n);
+            let rhs = MatMut::from_column_major_slice_mut(&mut y, n, 1);
+            solve::solve_in_place(fr, fr, perm, rhs, Par::Seq, MemStack::new(&mut lu.stack));
+            for (u, v) in x.iter().zip(&y) {
+                assert!((u - v).norm() <= 1e-10 * scale, "n = {n}: {u} vs {v}");
+            }
+        }
     }
 }

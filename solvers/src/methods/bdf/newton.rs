@@ -119,45 +119,15 @@ impl<P: OdeProblem> Bdf<P> {
 
     /// The Newton iteration itself, from `Δ = 0`, with the current factorisation.
     fn iterate(&mut self, t_new: f64, fixed: bool) -> Result<f64, Failure> {
-        let n = self.n;
-        let (z0, rest) = self.z.split_at(n);
-        let z1 = &rest[..n];
         self.acor.fill(0.0);
         self.fcur.copy_from_slice(&self.fpred);
-        let gamma = self.gamma;
-        let rl1 = 1.0 / self.l[1];
-        let ratio = gamma / self.gamma_p;
+        let ratio = self.gamma / self.gamma_p;
         let scale = if ratio == 1.0 { 1.0 } else { 2.0 / (1.0 + ratio) };
         let max_iters = if fixed { FIXED_MAX_ITERS } else { MAX_ITERS };
-        let mass = self.problem.mass();
         let mut del_prev = 0.0;
         let mut m = 0;
         loop {
-            // δ = (M - γ_p J)⁻¹ (γ f - M (z_1/l_1 + Δ)).
-            for ((t, &a), &b) in self.tmp.iter_mut().zip(z1).zip(&self.acor) {
-                *t = rl1 * a + b;
-            }
-            mass.apply(&self.tmp, &mut self.delta);
-            for (d, &f) in self.delta.iter_mut().zip(&self.fcur) {
-                *d = gamma * f - *d;
-            }
-            self.lu.solve_in_place(&mut self.delta);
-            self.stats.linear_solves += 1;
-            self.stats.newton_iters += 1;
-            if scale != 1.0 {
-                for d in &mut self.delta {
-                    *d *= scale;
-                }
-            }
-            for (((a, y), &d), &p) in self.acor.iter_mut().zip(&mut self.ycur).zip(&self.delta).zip(z0) {
-                *a += d;
-                *y = p + *a;
-            }
-            let del = if fixed {
-                self.delta.iter().zip(&self.ycur).fold(0.0_f64, |m, (d, y)| m.max(d.abs() / (1.0 + y.abs())))
-            } else {
-                self.weights.wrms(&self.delta)
-            };
+            let del = self.newton_update(scale, fixed);
             if !del.is_finite() {
                 return Err(Failure::NonFinite);
             }
@@ -186,6 +156,62 @@ impl<P: OdeProblem> Bdf<P> {
                 return Err(Failure::NonFinite);
             }
         }
+    }
+
+    /// One corrector update with `f` at the current iterate in `fcur`:
+    /// `δ = scale (M - γ_p J)⁻¹ (γ f - M (z_1/l_1 + Δ))`, `Δ += δ`, `y = z_0 + Δ`;
+    /// returns the norm of `δ` (WRMS, or the rounding-level measure in fixed-step
+    /// mode).
+    fn newton_update(&mut self, scale: f64, fixed: bool) -> f64 {
+        let n = self.n;
+        let (z0, rest) = self.z.split_at(n);
+        let z1 = &rest[..n];
+        let (gamma, rl1) = (self.gamma, 1.0 / self.l[1]);
+        for ((t, &a), &b) in self.tmp.iter_mut().zip(z1).zip(&self.acor) {
+            *t = rl1 * a + b;
+        }
+        self.problem.mass().apply(&self.tmp, &mut self.delta);
+        for (d, &f) in self.delta.iter_mut().zip(&self.fcur) {
+            *d = gamma * f - *d;
+        }
+        self.lu.solve_in_place(&mut self.delta);
+        self.stats.linear_solves += 1;
+        self.stats.newton_iters += 1;
+        if scale != 1.0 {
+            for d in &mut self.delta {
+                *d *= scale;
+            }
+        }
+        for (((a, y), &d), &p) in self.acor.iter_mut().zip(&mut self.ycur).zip(&self.delta).zip(z0) {
+            *a += d;
+            *y = p + *a;
+        }
+        if fixed {
+            self.delta.iter().zip(&self.ycur).fold(0.0_f64, |m, (d, y)| m.max(d.abs() / (1.0 + y.abs())))
+        } else {
+            self.weights.wrms(&self.delta)
+        }
+    }
+
+    /// One corrector iteration at the current point with the current iteration
+    /// matrix (one RHS call, the residual, one solve, the update and its norm),
+    /// exactly the work each Newton iteration of a step does. For benchmarks and
+    /// diagnostics: it leaves the accepted solution, its history and the step
+    /// size untouched (the counters in [`crate::Stepper::stats`] do count it). Returns
+    /// the WRMS norm of the update.
+    ///
+    /// # Errors
+    /// [`crate::SolverError::SingularMatrix`] before the first step, when there is
+    /// no iteration matrix yet.
+    pub fn corrector_iteration(&mut self) -> crate::Result<f64> {
+        if !self.lu_valid {
+            return Err(crate::SolverError::SingularMatrix { t: self.t });
+        }
+        let n = self.n;
+        self.problem.rhs(self.t, &self.z[..n], &mut self.fcur);
+        self.stats.rhs_evals += 1;
+        self.acor.fill(0.0);
+        Ok(self.newton_update(1.0, false))
     }
 
     /// Writes `y'_0` into `acor` at a (re)start, `fpred` holding `f(t_0, y_0)` and the

@@ -298,3 +298,33 @@ fn registered_by_name() {
     integrate_to(&mut s, 1.0).unwrap();
     assert!((s.y()[0] - 0.5).abs() < 1e-6, "{}", s.y()[0]);
 }
+
+/// `corrector_iteration` (the benchmark hook for one Newton iteration) does one
+/// RHS call and one solve, is refused before there is an iteration matrix, and
+/// leaves the run unchanged: the steps after it are bit for bit those of a run
+/// that never called it.
+#[test]
+fn corrector_iteration_counts_its_work_and_changes_nothing() {
+    let opts = Options::new(1e-6, 1e-9);
+    let mk = || Bdf::new(StiffLinear { calls: Cell::new(0), analytic: true }, 0.0, &[0.5, 1.0], opts.clone()).unwrap();
+    let (mut a, mut b) = (mk(), mk());
+    assert!(matches!(a.corrector_iteration(), Err(SolverError::SingularMatrix { .. })));
+    for _ in 0..30 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let before = *a.stats();
+    let del = a.corrector_iteration().unwrap();
+    assert!(del.is_finite());
+    let after = a.stats();
+    assert_eq!(after.rhs_evals, before.rhs_evals + 1);
+    assert_eq!(after.linear_solves, before.linear_solves + 1);
+    assert_eq!(after.newton_iters, before.newton_iters + 1);
+    assert_eq!(after.lu_decomps, before.lu_decomps);
+    for _ in 0..30 {
+        a.step().unwrap();
+        b.step().unwrap();
+        assert_eq!(a.t().to_bits(), b.t().to_bits());
+        assert_eq!(a.y(), b.y());
+    }
+}

@@ -452,11 +452,11 @@ impl<P: OdeProblem> Radau5<P> {
                 return nf(0.5);
             }
             // Stage right-hand sides.
-            for i in 0..3 {
-                for j in 0..n {
-                    self.ytmp[j] = self.y[j] + self.z[i * n + j];
+            for (i, (zi, fi)) in self.z.chunks_exact(n).zip(self.f.chunks_exact_mut(n)).enumerate() {
+                for ((t, &y), &z) in self.ytmp.iter_mut().zip(&self.y).zip(zi) {
+                    *t = y + z;
                 }
-                self.problem.rhs(self.t + C[i] * h, &self.ytmp, &mut self.f[i * n..(i + 1) * n]);
+                self.problem.rhs(self.t + C[i] * h, &self.ytmp, fi);
                 self.stats.rhs_evals += 1;
             }
             if self.f.iter().any(|v| !v.is_finite()) {
@@ -472,14 +472,16 @@ impl<P: OdeProblem> Radau5<P> {
                 }
             }
             // Right-hand sides of the real and complex systems.
+            let ([f1, f2, f3], [m1, m2, m3]) = (thirds(&self.f, n), thirds(&self.mw, n));
+            let (r1, rc) = (&mut self.r1[..n], &mut self.rc[..n]);
             for j in 0..n {
-                let (f1, f2, f3) = (self.f[j], self.f[n + j], self.f[2 * n + j]);
+                let (f1, f2, f3) = (f1[j], f2[j], f3[j]);
                 let g1 = TI[0][0] * f1 + TI[0][1] * f2 + TI[0][2] * f3;
                 let g2 = TI[1][0] * f1 + TI[1][1] * f2 + TI[1][2] * f3;
                 let g3 = TI[2][0] * f1 + TI[2][1] * f2 + TI[2][2] * f3;
-                let (m1, m2, m3) = (self.mw[j], self.mw[n + j], self.mw[2 * n + j]);
-                self.r1[j] = g1 - fac1 * m1;
-                self.rc[j] = c64::new(g2 - alphn * m2 + betan * m3, g3 - betan * m2 - alphn * m3);
+                let (m1, m2, m3) = (m1[j], m2[j], m3[j]);
+                r1[j] = g1 - fac1 * m1;
+                rc[j] = c64::new(g2 - alphn * m2 + betan * m3, g3 - betan * m2 - alphn * m3);
             }
             self.lu.solve_in_place(&mut self.r1);
             self.clu.solve_in_place(&mut self.rc);
@@ -487,9 +489,8 @@ impl<P: OdeProblem> Radau5<P> {
             self.stats.newton_iters += 1;
             k += 1;
             let mut s = 0.0;
-            for j in 0..n {
-                let wj = self.newton_w[j];
-                let (a, b, c) = (self.r1[j] * wj, self.rc[j].re * wj, self.rc[j].im * wj);
+            for ((&wj, &r), &c) in self.newton_w.iter().zip(&self.r1).zip(&self.rc) {
+                let (a, b, c) = (r * wj, c.re * wj, c.im * wj);
                 s += a * a + b * b + c * c;
             }
             let dyno = (s / (3 * n) as f64).sqrt();
@@ -517,14 +518,17 @@ impl<P: OdeProblem> Radau5<P> {
             }
             dyno_old = dyno.max(uround);
             // W += ΔW, Z = (T ⊗ I) W.
+            let [w1, w2, w3] = thirds_mut(&mut self.w, n);
+            let [z1, z2, z3] = thirds_mut(&mut self.z, n);
+            let (r1, rc) = (&self.r1[..n], &self.rc[..n]);
             for j in 0..n {
-                self.w[j] += self.r1[j];
-                self.w[n + j] += self.rc[j].re;
-                self.w[2 * n + j] += self.rc[j].im;
-                let (w1, w2, w3) = (self.w[j], self.w[n + j], self.w[2 * n + j]);
-                for i in 0..3 {
-                    self.z[i * n + j] = T[i][0] * w1 + T[i][1] * w2 + T[i][2] * w3;
-                }
+                w1[j] += r1[j];
+                w2[j] += rc[j].re;
+                w3[j] += rc[j].im;
+                let (a, b, c) = (w1[j], w2[j], w3[j]);
+                z1[j] = T[0][0] * a + T[0][1] * b + T[0][2] * c;
+                z2[j] = T[1][0] * a + T[1][1] * b + T[1][2] * c;
+                z3[j] = T[2][0] * a + T[2][1] * b + T[2][2] * c;
             }
             if self.faccon * dyno <= fnewt || at_floor {
                 return Newton::Converged(k);
@@ -537,8 +541,9 @@ impl<P: OdeProblem> Radau5<P> {
     fn error_estimate(&mut self, h: f64) -> f64 {
         let n = self.n;
         let (d1, d2, d3) = (DD[0] / h, DD[1] / h, DD[2] / h);
-        for j in 0..n {
-            self.ftmp[j] = d1 * self.z[j] + d2 * self.z[n + j] + d3 * self.z[2 * n + j];
+        let [z1, z2, z3] = thirds(&self.z, n);
+        for (j, t) in self.ftmp.iter_mut().enumerate() {
+            *t = d1 * z1[j] + d2 * z2[j] + d3 * z3[j];
         }
         self.problem.mass().apply(&self.ftmp, &mut self.mz);
         for j in 0..n {
@@ -573,6 +578,21 @@ impl<P: OdeProblem> Radau5<P> {
         self.weights.update(&self.y, &self.y);
         self.newton_w.copy_from_slice(self.weights.weights());
     }
+}
+
+/// The three stage blocks `[0, n)`, `[n, 2n)`, `[2n, 3n)` of `v`, each of
+/// length exactly `n` (so indexed loops over them carry no bounds checks).
+fn thirds(v: &[f64], n: usize) -> [&[f64]; 3] {
+    let (a, rest) = v[..3 * n].split_at(n);
+    let (b, c) = rest.split_at(n);
+    [a, b, c]
+}
+
+/// Mutable [`thirds`].
+fn thirds_mut(v: &mut [f64], n: usize) -> [&mut [f64]; 3] {
+    let (a, rest) = v[..3 * n].split_at_mut(n);
+    let (b, c) = rest.split_at_mut(n);
+    [a, b, c]
 }
 
 impl<P: OdeProblem> Stepper for Radau5<P> {

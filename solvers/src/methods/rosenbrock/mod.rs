@@ -188,31 +188,24 @@ impl<P: OdeProblem> Rosenbrock<P> {
     fn stages(&mut self, h: f64) -> bool {
         let (n, tab) = (self.n, self.tab);
         let autonomous = self.problem.is_autonomous();
+        let identity = self.problem.mass().is_identity();
         for i in 0..tab.stages() {
             let (done, rest) = self.u.split_at_mut(i * n);
             let ui = &mut rest[..n];
             if i == 0 {
                 ui.copy_from_slice(&self.f0);
             } else {
+                // Both combinations of the earlier stages in one pass over them.
                 self.ytmp.copy_from_slice(&self.y);
-                for (j, &aij) in tab.a[i].iter().enumerate() {
-                    if aij != 0.0 {
-                        axpy(aij, &done[j * n..(j + 1) * n], &mut self.ytmp);
-                    }
-                }
+                self.cu.fill(0.0);
+                combine2(done, n, tab.a[i], &mut self.ytmp, tab.c[i], 1.0 / h, &mut self.cu);
                 self.problem.rhs(self.t + tab.alpha[i] * h, &self.ytmp, ui);
                 self.stats.rhs_evals += 1;
-            }
-            self.cu.fill(0.0);
-            let mut any_c = false;
-            for (j, &cij) in tab.c[i].iter().enumerate() {
-                if cij != 0.0 {
-                    axpy(cij / h, &done[j * n..(j + 1) * n], &mut self.cu);
-                    any_c = true;
+                if identity {
+                    axpy(1.0, &self.cu, ui);
+                } else {
+                    self.problem.mass().apply_add(1.0, &self.cu, ui);
                 }
-            }
-            if any_c {
-                self.problem.mass().apply_add(1.0, &self.cu, ui);
             }
             if !autonomous {
                 axpy(h * tab.gamma_sum[i], &self.dfdt, ui);
@@ -231,6 +224,23 @@ impl<P: OdeProblem> Rosenbrock<P> {
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     for (yi, &xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
+    }
+}
+
+/// `ya += Σ_j a_j u_j` and `yc += s Σ_j c_j u_j` over the stages `u_j` stored
+/// back to back in `u` (length `n` each), reading each stage once; zero
+/// coefficient pairs are skipped.
+#[inline]
+fn combine2(u: &[f64], n: usize, a: &[f64], ya: &mut [f64], c: &[f64], s: f64, yc: &mut [f64]) {
+    for ((uj, &aj), &cj) in u.chunks_exact(n).zip(a).zip(c) {
+        let cj = cj * s;
+        if aj == 0.0 && cj == 0.0 {
+            continue;
+        }
+        for ((p, q), &x) in ya.iter_mut().zip(yc.iter_mut()).zip(uj) {
+            *p += aj * x;
+            *q += cj * x;
+        }
     }
 }
 
@@ -312,15 +322,7 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
             // New solution and error estimate.
             self.y_new.copy_from_slice(&self.y);
             self.err.fill(0.0);
-            for i in 0..tab.stages() {
-                let ui = &self.u[i * n..(i + 1) * n];
-                if tab.m[i] != 0.0 {
-                    axpy(tab.m[i], ui, &mut self.y_new);
-                }
-                if tab.e[i] != 0.0 {
-                    axpy(tab.e[i], ui, &mut self.err);
-                }
-            }
+            combine2(&self.u, n, tab.m, &mut self.y_new, tab.e, 1.0, &mut self.err);
             self.weights.update(&self.y, &self.y_new);
             let err = self.weights.wrms(&self.err);
             let fixed = self.opts.fixed_step.is_some();
