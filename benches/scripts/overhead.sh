@@ -36,7 +36,9 @@ def total(pattern):
     return sum(v for k, v in inc.items() if re.search(pattern, k))
 run = total(r"hybrid::run_hybrid$")
 rhs = total(r"as stickslip_solvers::problem::OdeProblem>::rhs$") - total(r"testset::\w+::\w+ as stickslip_solvers::problem::OdeProblem>::rhs$")
-jac = total(r"contact::Smooth<P> as stickslip_solvers::problem::OdeProblem>::jacobian$")
+# The Jacobian: the problem's own routine, or (when it is not inlined there)
+# fd::jacobian, which also clears the matrix first.
+jac = max(total(r"contact::Smooth<P> as stickslip_solvers::problem::OdeProblem>::jacobian$"), total(r"stickslip_solvers::fd::jacobian$"))
 lu = total(r"linalg(_complex)?::(Complex)?Lu::(factor|solve_in_place)$")
 rest = run - rhs - jac - lu
 stats = json.load(open(sys.argv[2]))["stats"]

@@ -113,7 +113,7 @@ pub struct WorkPrecisionArgs {
     /// Comma-separated method names (default: every registered method).
     #[arg(long, value_name = "a,b,...", value_delimiter = ',')]
     pub methods: Vec<String>,
-    /// Comma-separated relative tolerances (default 1e-4,1e-5,...,1e-10); atol = rtol
+    /// Comma-separated relative tolerances (default 1e-2,1e-3,...,1e-10); atol = rtol
     /// times a per-model scale (see docs/results.md).
     #[arg(long, value_name = "R1,R2,...", value_delimiter = ',', allow_hyphen_values = true)]
     pub rtols: Vec<f64>,

@@ -33,8 +33,10 @@ use std::time::Instant;
 use stickslip_models::build_model;
 use stickslip_solvers::{registry, Options};
 
-/// Default tolerances.
-pub const DEFAULT_RTOLS: [f64; 7] = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Default tolerances. They start at 1e-2 so that the 4-scd target of the
+/// matched-accuracy table is bracketed for the methods that over-deliver at
+/// loose tolerances (on HIRES radau5 reaches 4.5 scd at 1e-3 and rodas4 4.6).
+pub const DEFAULT_RTOLS: [f64; 9] = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
 /// Method and tolerance of the computed references.
 pub const REF_METHOD: &str = "rodas5p";
 /// Relative tolerance of the computed references.
