@@ -25,11 +25,24 @@ pub struct PiController {
     pub beta2: f64,
     err_prev: f64,
     rejected_last: bool,
+    /// `(safety, k, safety^k)` of the last call: the target is the same for
+    /// every step of a method, and a `powf` is a tenth of the per-step overhead
+    /// of a small problem.
+    target_cache: (f64, f64, f64),
 }
 
 impl Default for PiController {
     fn default() -> Self {
-        Self { safety: 0.9, fac_min: 0.2, fac_max: 6.0, beta1: 0.7, beta2: 0.4, err_prev: 1.0, rejected_last: false }
+        Self {
+            safety: 0.9,
+            fac_min: 0.2,
+            fac_max: 6.0,
+            beta1: 0.7,
+            beta2: 0.4,
+            err_prev: 1.0,
+            rejected_last: false,
+            target_cache: (f64::NAN, f64::NAN, f64::NAN),
+        }
     }
 }
 
@@ -38,7 +51,7 @@ impl PiController {
     /// `k` is the exponent of the error estimate (embedded order + 1).
     pub fn accept(&mut self, err: f64, k: f64) -> f64 {
         let err = err.max(1e-10);
-        let target = self.safety.powf(k);
+        let target = self.target(k);
         let mut fac = (target / err).powf(self.beta1 / k) * (self.err_prev / target).powf(self.beta2 / k);
         fac = fac.clamp(self.fac_min, self.fac_max);
         if self.rejected_last {
@@ -57,6 +70,17 @@ impl PiController {
             return self.fac_min;
         }
         (self.safety * err.powf(-1.0 / k)).clamp(self.fac_min, 1.0)
+    }
+
+    /// The target error level `safety^k`.
+    fn target(&mut self, k: f64) -> f64 {
+        let (safety, kc, target) = self.target_cache;
+        if safety == self.safety && kc == k {
+            return target;
+        }
+        let target = self.safety.powf(k);
+        self.target_cache = (self.safety, k, target);
+        target
     }
 
     /// Forgets the history (after a discontinuity).

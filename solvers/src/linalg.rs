@@ -203,7 +203,7 @@ impl Lu {
     /// # Errors
     /// [`Singular`] when a pivot is zero or the matrix holds NaN/infinity.
     pub fn factor(&mut self) -> Result<(), Singular> {
-        if self.lu.data.iter().any(|v| !v.is_finite()) {
+        if !crate::stepper::all_finite(&self.lu.data) {
             return Err(Singular);
         }
         let stack = MemStack::new(&mut self.stack);

@@ -20,8 +20,10 @@ impl ErrorWeights {
 
     /// Recomputes the weights from two states.
     pub fn update(&mut self, y: &[f64], z: &[f64]) {
-        for i in 0..self.w.len() {
-            self.w[i] = 1.0 / (self.atol[i] + self.rtol * y[i].abs().max(z[i].abs()));
+        debug_assert!(y.len() == self.w.len() && z.len() == self.w.len());
+        let rtol = self.rtol;
+        for (((w, &a), &yi), &zi) in self.w.iter_mut().zip(&self.atol).zip(y).zip(z) {
+            *w = 1.0 / (a + rtol * yi.abs().max(zi.abs()));
         }
     }
 

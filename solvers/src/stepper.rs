@@ -134,7 +134,7 @@ pub(crate) fn check_state(n: usize, t: f64, y: &[f64]) -> Result<()> {
     if y.len() != n {
         return Err(SolverError::InvalidProblem(format!("state has {} components, the problem has {n}", y.len())));
     }
-    if !t.is_finite() || y.iter().any(|v| !v.is_finite()) {
+    if !t.is_finite() || !all_finite(y) {
         return Err(SolverError::InvalidProblem(format!("initial time or state is not finite at t = {t}")));
     }
     Ok(())
@@ -194,5 +194,39 @@ fn clamp_to_stop(t: f64, h: f64, t_stop: Option<f64>, fixed: bool) -> (f64, bool
         Some(ts) if ts - t <= h + 16.0 * f64::EPSILON * ts.abs().max(1.0) => (ts - t, true),
         Some(ts) if !fixed && t + 1.1 * h > ts => (0.5 * (ts - t), false),
         _ => (h, false),
+    }
+}
+
+/// Whether every entry is finite: `x · 0` is 0 for finite `x` and NaN otherwise,
+/// so the sum of them is 0 exactly when all are finite. Branch-free, which makes
+/// it about half the instructions of an early-exit `any(!is_finite)` on the short
+/// vectors checked after every stage.
+#[must_use]
+pub fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(0.0, |s, &x| s + x * 0.0) == 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    /// Agrees with the definition (`all(is_finite)`) on the edge cases: the
+    /// largest and smallest doubles do not count as non-finite, any NaN or
+    /// infinity anywhere does, and the empty vector is finite.
+    #[test]
+    fn all_finite_matches_its_definition() {
+        let cases: [&[f64]; 8] = [
+            &[],
+            &[0.0, -0.0, 1.0],
+            &[f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324],
+            &[1.0, f64::NAN],
+            &[f64::INFINITY, 1.0],
+            &[-1.0, f64::NEG_INFINITY],
+            &[f64::INFINITY, f64::NEG_INFINITY],
+            &[f64::MAX, f64::MAX, f64::MAX],
+        ];
+        for v in cases {
+            assert_eq!(all_finite(v), v.iter().all(|x| x.is_finite()), "{v:?}");
+        }
     }
 }

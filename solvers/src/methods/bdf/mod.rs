@@ -102,7 +102,7 @@ use crate::norm::{wrms, ErrorWeights};
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
 use newton::Failure;
 use nordsieck::LEN;
 
@@ -351,7 +351,7 @@ impl<P: OdeProblem> Bdf<P> {
                 past.len()
             )));
         }
-        if !(h.is_finite() && h > 0.0) || past.iter().any(|v| !v.is_finite()) {
+        if !(h.is_finite() && h > 0.0 && all_finite(past)) {
             return Err(SolverError::InvalidOption(format!("history step must be > 0 and values finite (h = {h})")));
         }
         let mut values = vec![0.0; (k + 1) * n];
@@ -645,10 +645,6 @@ impl<P: OdeProblem> Bdf<P> {
             self.z[n + i] = h * self.tmp[i] / d;
         }
     }
-}
-
-fn all_finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
 }
 
 impl<P: OdeProblem> Stepper for Bdf<P> {

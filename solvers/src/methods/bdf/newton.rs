@@ -4,9 +4,10 @@
 //! solves that make `y'_0` (and, for diagonal `M`, the algebraic components)
 //! consistent.
 
-use super::{all_finite, Bdf};
+use super::Bdf;
 use crate::fd;
 use crate::problem::{MassMatrix, OdeProblem};
+use crate::stepper::all_finite;
 
 /// The Newton test asks for `‖δ‖ min(1, ρ) ≤ NEWTON_COEF / tq_2` (CVODE's `nlscoef`).
 pub(super) const NEWTON_COEF: f64 = 0.1;
@@ -167,12 +168,19 @@ impl<P: OdeProblem> Bdf<P> {
         let (z0, rest) = self.z.split_at(n);
         let z1 = &rest[..n];
         let (gamma, rl1) = (self.gamma, 1.0 / self.l[1]);
-        for ((t, &a), &b) in self.tmp.iter_mut().zip(z1).zip(&self.acor) {
-            *t = rl1 * a + b;
-        }
-        self.problem.mass().apply(&self.tmp, &mut self.delta);
-        for (d, &f) in self.delta.iter_mut().zip(&self.fcur) {
-            *d = gamma * f - *d;
+        let mass = self.problem.mass();
+        if mass.is_identity() {
+            for (((d, &f), &a), &b) in self.delta.iter_mut().zip(&self.fcur).zip(z1).zip(&self.acor) {
+                *d = gamma * f - (rl1 * a + b);
+            }
+        } else {
+            for ((t, &a), &b) in self.tmp.iter_mut().zip(z1).zip(&self.acor) {
+                *t = rl1 * a + b;
+            }
+            mass.apply(&self.tmp, &mut self.delta);
+            for (d, &f) in self.delta.iter_mut().zip(&self.fcur) {
+                *d = gamma * f - *d;
+            }
         }
         self.lu.solve_in_place(&mut self.delta);
         self.stats.linear_solves += 1;

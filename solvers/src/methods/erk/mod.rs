@@ -17,7 +17,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
 
 /// Largest number of stages of any registered explicit tableau.
 pub const MAX_STAGES: usize = 16;
@@ -119,7 +119,7 @@ impl<P: OdeProblem> Erk<P> {
         self.controller.reset();
         self.steps_this_run = 0;
         self.eval(t0, 0, false);
-        if self.k[..self.n].iter().any(|v| !v.is_finite()) {
+        if !all_finite(&self.k[..self.n]) {
             return Err(SolverError::NonFinite { t: t0 });
         }
         self.h = match self.opts.fixed_step.or(self.opts.h0) {

@@ -111,7 +111,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
 
 /// The registry entry of `radau5`.
 pub const RADAU5_INFO: MethodInfo = MethodInfo {
@@ -311,7 +311,7 @@ impl<P: OdeProblem> Radau5<P> {
         self.steps_this_run = 0;
         self.problem.rhs(t0, &self.y, &mut self.f0);
         self.stats.rhs_evals += 1;
-        if self.f0.iter().any(|v| !v.is_finite()) {
+        if !all_finite(&self.f0) {
             return Err(SolverError::NonFinite { t: t0 });
         }
         self.weights.update(&self.y, &self.y);
@@ -416,18 +416,20 @@ impl<P: OdeProblem> Radau5<P> {
             return;
         }
         let r = h / self.h_last;
-        for i in 0..3 {
+        let [a1, a2, a3] = thirds(&self.z_acc, n);
+        for (i, zi) in self.z.chunks_exact_mut(n).enumerate() {
             let l = coefficients::lagrange(1.0 + C[i] * r);
-            let za = &self.z_acc;
-            for (k, zk) in self.z[i * n..(i + 1) * n].iter_mut().enumerate() {
-                *zk = l[0] * za[k] + l[1] * za[n + k] + (l[2] - 1.0) * za[2 * n + k];
+            for (k, zk) in zi.iter_mut().enumerate() {
+                *zk = l[0] * a1[k] + l[1] * a2[k] + (l[2] - 1.0) * a3[k];
             }
         }
+        let [z1, z2, z3] = thirds(&self.z, n);
+        let [w1, w2, w3] = thirds_mut(&mut self.w, n);
         for k in 0..n {
-            let (z1, z2, z3) = (self.z[k], self.z[n + k], self.z[2 * n + k]);
-            for i in 0..3 {
-                self.w[i * n + k] = TI[i][0] * z1 + TI[i][1] * z2 + TI[i][2] * z3;
-            }
+            let (a, b, c) = (z1[k], z2[k], z3[k]);
+            w1[k] = TI[0][0] * a + TI[0][1] * b + TI[0][2] * c;
+            w2[k] = TI[1][0] * a + TI[1][1] * b + TI[1][2] * c;
+            w3[k] = TI[2][0] * a + TI[2][1] * b + TI[2][2] * c;
         }
     }
 
@@ -459,20 +461,21 @@ impl<P: OdeProblem> Radau5<P> {
                 self.problem.rhs(self.t + C[i] * h, &self.ytmp, fi);
                 self.stats.rhs_evals += 1;
             }
-            if self.f.iter().any(|v| !v.is_finite()) {
+            if !all_finite(&self.f) {
                 return Newton::Failed { factor: 0.5, non_finite: true };
             }
-            // M W.
+            // M W (W itself for the identity).
             let mass = self.problem.mass();
-            if mass.is_identity() {
-                self.mw.copy_from_slice(&self.w);
+            let mw = if mass.is_identity() {
+                &self.w
             } else {
                 for i in 0..3 {
                     mass.apply(&self.w[i * n..(i + 1) * n], &mut self.mw[i * n..(i + 1) * n]);
                 }
-            }
+                &self.mw
+            };
             // Right-hand sides of the real and complex systems.
-            let ([f1, f2, f3], [m1, m2, m3]) = (thirds(&self.f, n), thirds(&self.mw, n));
+            let ([f1, f2, f3], [m1, m2, m3]) = (thirds(&self.f, n), thirds(mw, n));
             let (r1, rc) = (&mut self.r1[..n], &mut self.rc[..n]);
             for j in 0..n {
                 let (f1, f2, f3) = (f1[j], f2[j], f3[j]);
@@ -752,7 +755,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             self.jac_fresh = false;
             self.problem.rhs(self.t, &self.y, &mut self.f0);
             self.stats.rhs_evals += 1;
-            if self.f0.iter().any(|v| !v.is_finite()) {
+            if !all_finite(&self.f0) {
                 return Err(SolverError::NonFinite { t: self.t });
             }
             // Reuse rules: keep J after fast convergence; keep h and the LU when the

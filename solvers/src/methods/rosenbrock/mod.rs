@@ -28,7 +28,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
-use crate::stepper::{check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
 
 /// A Rosenbrock integrator for problem `P` running one tableau.
 #[derive(Debug)]
@@ -122,7 +122,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
         self.steps_this_run = 0;
         self.problem.rhs(t0, &self.y, &mut self.f0);
         self.stats.rhs_evals += 1;
-        if self.f0.iter().any(|v| !v.is_finite()) {
+        if !all_finite(&self.f0) {
             return Err(SolverError::NonFinite { t: t0 });
         }
         self.h = match self.opts.fixed_step.or(self.opts.h0) {
@@ -196,9 +196,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
                 ui.copy_from_slice(&self.f0);
             } else {
                 // Both combinations of the earlier stages in one pass over them.
-                self.ytmp.copy_from_slice(&self.y);
-                self.cu.fill(0.0);
-                combine2(done, n, tab.a[i], &mut self.ytmp, tab.c[i], 1.0 / h, &mut self.cu);
+                combine2(done, n, &self.y, tab.a[i], &mut self.ytmp, tab.c[i], 1.0 / h, &mut self.cu);
                 self.problem.rhs(self.t + tab.alpha[i] * h, &self.ytmp, ui);
                 self.stats.rhs_evals += 1;
                 if identity {
@@ -212,7 +210,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
             }
             self.lu.solve_in_place(ui);
             self.stats.linear_solves += 1;
-            if ui.iter().any(|v| !v.is_finite()) {
+            if !all_finite(ui) {
                 return false;
             }
         }
@@ -227,12 +225,22 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// `ya += Σ_j a_j u_j` and `yc += s Σ_j c_j u_j` over the stages `u_j` stored
-/// back to back in `u` (length `n` each), reading each stage once; zero
-/// coefficient pairs are skipped.
+/// `ya = base + Σ_j a_j u_j` and `yc = s Σ_j c_j u_j` over the (at least one)
+/// stages `u_j` stored back to back in `u` (length `n` each), reading each stage
+/// once. The first stage initialises both outputs, so they need no clearing
+/// pass; later pairs of zero coefficients are skipped.
 #[inline]
-fn combine2(u: &[f64], n: usize, a: &[f64], ya: &mut [f64], c: &[f64], s: f64, yc: &mut [f64]) {
-    for ((uj, &aj), &cj) in u.chunks_exact(n).zip(a).zip(c) {
+#[allow(clippy::too_many_arguments)]
+fn combine2(u: &[f64], n: usize, base: &[f64], a: &[f64], ya: &mut [f64], c: &[f64], s: f64, yc: &mut [f64]) {
+    let mut stages = u.chunks_exact(n).zip(a).zip(c);
+    if let Some(((u0, &a0), &c0)) = stages.next() {
+        let c0 = c0 * s;
+        for (((p, q), &x), &b) in ya.iter_mut().zip(yc.iter_mut()).zip(u0).zip(base) {
+            *p = b + a0 * x;
+            *q = c0 * x;
+        }
+    }
+    for ((uj, &aj), &cj) in stages {
         let cj = cj * s;
         if aj == 0.0 && cj == 0.0 {
             continue;
@@ -320,9 +328,7 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
                 continue;
             }
             // New solution and error estimate.
-            self.y_new.copy_from_slice(&self.y);
-            self.err.fill(0.0);
-            combine2(&self.u, n, tab.m, &mut self.y_new, tab.e, 1.0, &mut self.err);
+            combine2(&self.u, n, &self.y, tab.m, &mut self.y_new, tab.e, 1.0, &mut self.err);
             self.weights.update(&self.y, &self.y_new);
             let err = self.weights.wrms(&self.err);
             let fixed = self.opts.fixed_step.is_some();
@@ -351,7 +357,7 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
             self.derivatives_current = false;
             self.problem.rhs(self.t, &self.y, &mut self.f0);
             self.stats.rhs_evals += 1;
-            if self.f0.iter().any(|v| !v.is_finite()) {
+            if !all_finite(&self.f0) {
                 return Err(SolverError::NonFinite { t: self.t });
             }
             return Ok(());
