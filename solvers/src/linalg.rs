@@ -3,8 +3,8 @@
 //! The matrix type is a plain column-major buffer so that problem code does not
 //! depend on a linear-algebra crate. The factorisation is a partial-pivoting LU
 //! on buffers allocated once, so that refactorising in the step loop allocates
-//! nothing: faer's above [`SMALL_SOLVE`] unknowns, a direct row-major one
-//! (`small_lu`) below, where faer's set-up costs more than the arithmetic.
+//! nothing: faer's above [`SMALL_SOLVE`] unknowns, a direct one in the same
+//! layout (`small_lu`) below, where faer's set-up costs more than the arithmetic.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -154,9 +154,6 @@ pub struct Lu {
     stack: MemBuffer,
     /// Scratch of length `n` for the small-matrix solve.
     work: Vec<f64>,
-    /// Row-major copy of the small-matrix factors, so that both substitutions
-    /// are contiguous dot products (no stores in the inner loop).
-    rows: Vec<f64>,
     factored: bool,
 }
 
@@ -180,7 +177,6 @@ impl Lu {
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
             work: vec![0.0; n],
-            rows: if n <= SMALL_SOLVE { vec![0.0; n * n] } else { Vec::new() },
             factored: false,
         }
     }
@@ -210,12 +206,12 @@ impl Lu {
         let (mat, perm, perm_inv) = (&mut self.lu, &mut self.perm, &mut self.perm_inv);
         let n = mat.nrows;
         if n <= SMALL_SOLVE {
-            small_lu::factor(n, &mat.data, &mut self.rows, perm, perm_inv);
+            small_lu::factor(n, &mut mat.data, perm, perm_inv);
         } else {
             let _ = factor::lu_in_place(mat.as_faer_mut(), perm, perm_inv, Par::Seq, stack, Default::default());
         }
         for i in 0..n {
-            let d = if n <= SMALL_SOLVE { self.rows[i * n + i] } else { self.lu[(i, i)] };
+            let d = self.lu[(i, i)];
             if d == 0.0 || !d.is_finite() {
                 return Err(Singular);
             }
@@ -239,7 +235,7 @@ impl Lu {
         debug_assert!(self.factored, "solve before factor");
         let n = self.lu.nrows;
         if n <= SMALL_SOLVE {
-            small_lu::solve(n, &self.rows, &self.perm, &mut self.work, b);
+            small_lu::solve(n, &self.lu.data, &self.perm, &mut self.work, b);
             return;
         }
         let lu = self.lu.as_faer();
@@ -343,8 +339,7 @@ mod tests {
             assert_eq!(lu.perm, perm, "n = {n}");
             assert_eq!(lu.perm_inv, perm_inv, "n = {n}");
             let scale = f.as_slice().iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            for (k, q) in f.as_slice().iter().enumerate() {
-                let p = lu.rows[(k % n) * n + k / n];
+            for (p, q) in lu.lu.as_slice().iter().zip(f.as_slice()) {
                 assert!((p - q).abs() <= 1e-11 * scale, "n = {n}: {p} vs {q}");
             }
         }

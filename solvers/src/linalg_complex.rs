@@ -1,8 +1,8 @@
 //! A reusable partial-pivoting LU factorisation of a complex `n × n` matrix.
 //!
 //! The complex counterpart of [`crate::linalg::Lu`]: faer's in-place partial-pivoting
-//! LU for [`c64`] above [`SMALL_SOLVE`] unknowns and the direct row-major one
-//! below, with the matrix, the factors, the permutations and faer's scratch
+//! LU for [`c64`] above [`SMALL_SOLVE`] unknowns and the direct one of
+//! `small_lu` below, with the matrix, the permutations and faer's scratch
 //! memory allocated once at construction, so that refactorising and solving in a step loop
 //! allocate nothing. Used by Radau IIA, whose simplified Newton iteration decouples
 //! into one real and one complex linear system per iteration.
@@ -24,8 +24,7 @@ pub struct ComplexLu {
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     stack: MemBuffer,
-    /// Row-major factors and solve scratch for `n <= SMALL_SOLVE`.
-    rows: Vec<c64>,
+    /// Solve scratch for `n <= SMALL_SOLVE`.
     work: Vec<c64>,
     factored: bool,
 }
@@ -48,7 +47,6 @@ impl ComplexLu {
             perm: vec![0; n],
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
-            rows: vec![c64::new(0.0, 0.0); if n <= SMALL_SOLVE { n * n } else { 0 }],
             work: vec![c64::new(0.0, 0.0); n],
             factored: false,
         }
@@ -92,14 +90,14 @@ impl ComplexLu {
         let n = self.n;
         let small = n <= SMALL_SOLVE;
         if small {
-            small_lu::factor(n, &self.lu, &mut self.rows, &mut self.perm, &mut self.perm_inv);
+            small_lu::factor(n, &mut self.lu, &mut self.perm, &mut self.perm_inv);
         } else {
             let stack = MemStack::new(&mut self.stack);
             let mat = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
             let _ = factor::lu_in_place(mat, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
         }
         for i in 0..n {
-            let d = if small { self.rows[i * n + i] } else { self.lu[i * n + i] };
+            let d = self.lu[i * n + i];
             if (d.re == 0.0 && d.im == 0.0) || !(d.re.is_finite() && d.im.is_finite()) {
                 return Err(Singular);
             }
@@ -114,7 +112,7 @@ impl ComplexLu {
         debug_assert_eq!(b.len(), self.n);
         let n = self.n;
         if n <= SMALL_SOLVE {
-            small_lu::solve(n, &self.rows, &self.perm, &mut self.work, b);
+            small_lu::solve(n, &self.lu, &self.perm, &mut self.work, b);
             return;
         }
         let lu = MatRef::from_column_major_slice(&self.lu, n, n);

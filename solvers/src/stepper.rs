@@ -197,13 +197,13 @@ fn clamp_to_stop(t: f64, h: f64, t_stop: Option<f64>, fixed: bool) -> (f64, bool
     }
 }
 
-/// Whether every entry is finite: `x · 0` is 0 for finite `x` and NaN otherwise,
-/// so the sum of them is 0 exactly when all are finite. Branch-free, which makes
-/// it about half the instructions of an early-exit `any(!is_finite)` on the short
-/// vectors checked after every stage.
+/// Whether every entry is finite. Without an early exit, as one AND-reduction
+/// of the per-entry tests: branch-free and free of a floating-point dependency
+/// chain, so it costs less than `any(!is_finite)` on the short vectors checked
+/// after every stage.
 #[must_use]
 pub fn all_finite(v: &[f64]) -> bool {
-    v.iter().fold(0.0, |s, &x| s + x * 0.0) == 0.0
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 #[cfg(test)]

@@ -207,6 +207,9 @@ pub struct Bdf<P> {
     tau: [f64; LEN],
     l: [f64; LEN],
     tq: [f64; 6],
+    /// `(q, h, tau)` the coefficients in `l` and `tq` were computed for: at a
+    /// constant step and order they repeat, and are not recomputed.
+    coefficients_for: Option<(usize, f64, [f64; LEN])>,
     /// Accepted steps until an order change is considered.
     qwait: usize,
     eta_max: f64,
@@ -289,6 +292,7 @@ impl<P: OdeProblem> Bdf<P> {
             tau: [0.0; LEN],
             l: [0.0; LEN],
             tq: [0.0; 6],
+            coefficients_for: None,
             qwait: 2,
             eta_max: ETA_MAX_FIRST,
             saved_tq5: 0.0,
@@ -507,6 +511,11 @@ impl<P: OdeProblem> Bdf<P> {
 
     /// Corrector coefficients for the current `q`, `h` and step history.
     fn set_coefficients(&mut self) {
+        let key = Some((self.q, self.h, self.tau));
+        if self.coefficients_for == key {
+            return;
+        }
+        self.coefficients_for = key;
         let c = nordsieck::coefficients(self.q, self.h, &self.tau);
         self.l = c.l;
         self.tq = c.tq;

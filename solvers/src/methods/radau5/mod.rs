@@ -508,11 +508,11 @@ impl<P: OdeProblem> Radau5<P> {
                 if self.theta < 0.99 {
                     self.faccon = self.theta / (1.0 - self.theta);
                     if !fixed {
-                        let left = (nit - 1 - k) as f64;
-                        let dyth = self.faccon * dyno * self.theta.powf(left) / fnewt;
+                        let left = nit - 1 - k;
+                        let dyth = self.faccon * dyno * self.theta.powi(left as i32) / fnewt;
                         if dyth >= 1.0 {
                             let qnewt = dyth.clamp(1e-4, 20.0);
-                            return nf(0.8 * qnewt.powf(-1.0 / (4.0 + left)));
+                            return nf(0.8 * qnewt.powf(-1.0 / (4.0 + left as f64)));
                         }
                     }
                 } else if !at_floor {
@@ -717,7 +717,9 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             let err = if fixed { 0.0 } else { self.error_estimate(h) };
             // Step-size proposal (RADAU5): caution grows with the Newton iterations.
             let fac = SAFE.min(SAFE * (1.0 + 2.0 * NIT as f64) / (iters as f64 + 2.0 * NIT as f64));
-            let mut quot = (err.powf(0.25) / fac).clamp(FACR, FACL);
+            // Fourth roots as two square roots: one instruction each, where
+            // `powf` is a library call costing several percent of a small step.
+            let mut quot = (err.sqrt().sqrt() / fac).clamp(FACR, FACL);
             if !err.is_finite() {
                 quot = FACL;
             }
@@ -732,7 +734,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             }
             // Accept.
             if self.accepted_run >= 1 {
-                let facgus = ((self.h_acc / h) * (err * err / self.err_acc).powf(0.25) / SAFE).clamp(FACR, FACL);
+                let facgus = ((self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt() / SAFE).clamp(FACR, FACL);
                 quot = quot.max(facgus);
             }
             self.h_acc = h;
