@@ -28,6 +28,8 @@ pub mod problem;
 mod small_lu;
 pub mod stats;
 pub mod stepper;
+#[cfg(test)]
+mod test_problems;
 
 pub use error::{Result, SolverError};
 pub use events::{Direction, EventLocator, EventOptions, EventSet, Root};

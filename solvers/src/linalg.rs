@@ -269,13 +269,7 @@ mod tests {
     /// systems of the sizes the solvers see.
     #[test]
     fn small_solve_matches_faer() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rand = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rand = crate::test_problems::uniform(0x2545_f491_4f6c_dd1du64);
         for n in [1, 2, 3, 8, 13, SMALL_SOLVE, SMALL_SOLVE + 1] {
             let mut a = DenseMatrix::zeros(n, n);
             for v in a.as_mut_slice() {
@@ -318,13 +312,7 @@ mod tests {
     /// random matrices, factors to rounding).
     #[test]
     fn small_factor_matches_faer() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rand = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rand = crate::test_problems::uniform(0x9e37_79b9_7f4a_7c15u64);
         for n in [1, 2, 3, 8, 13, SMALL_SOLVE] {
             let mut a = DenseMatrix::zeros(n, n);
             for v in a.as_mut_slice() {

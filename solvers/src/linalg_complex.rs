@@ -185,13 +185,7 @@ mod tests {
     /// path agrees with faer's factorisation of the same matrix.
     #[test]
     fn small_path_matches_faer_and_both_solve() {
-        let mut seed = 0x853c_49e6_748f_ea9bu64;
-        let mut rand = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rand = crate::test_problems::uniform(0x853c_49e6_748f_ea9bu64);
         for n in [1, 2, 3, 8, 24, SMALL_SOLVE, SMALL_SOLVE + 1] {
             let a: Vec<c64> = (0..n * n).map(|_| c64::new(rand(), rand())).collect();
             let b: Vec<c64> = (0..n).map(|_| c64::new(rand(), rand())).collect();

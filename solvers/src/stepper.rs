@@ -197,6 +197,43 @@ fn clamp_to_stop(t: f64, h: f64, t_stop: Option<f64>, fixed: bool) -> (f64, bool
     }
 }
 
+/// The [`Stepper`] methods that only read or set a field, for steppers that keep
+/// their problem, times, stop time and statistics in fields named `problem`,
+/// `t`, `t_prev`, `t_stop` and `stats`; `h_next = field` names the field of the
+/// proposed next step.
+macro_rules! field_accessors {
+    (h_next = $h:ident) => {
+        fn problem(&self) -> &Self::Problem {
+            &self.problem
+        }
+
+        fn problem_mut(&mut self) -> &mut Self::Problem {
+            &mut self.problem
+        }
+
+        fn t(&self) -> f64 {
+            self.t
+        }
+
+        fn t_prev(&self) -> f64 {
+            self.t_prev
+        }
+
+        fn h_next(&self) -> f64 {
+            self.$h
+        }
+
+        fn set_stop_time(&mut self, t_stop: Option<f64>) {
+            self.t_stop = t_stop;
+        }
+
+        fn stats(&self) -> &$crate::stats::Stats {
+            &self.stats
+        }
+    };
+}
+pub(crate) use field_accessors;
+
 /// Whether every entry is finite. Without an early exit, as one AND-reduction
 /// of the per-entry tests: branch-free and free of a floating-point dependency
 /// chain, so it costs less than `any(!is_finite)` on the short vectors checked

@@ -102,7 +102,7 @@ use crate::norm::{wrms, ErrorWeights};
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, field_accessors, next_step, span_to_stop, Stepper};
 use newton::Failure;
 use nordsieck::LEN;
 
@@ -659,6 +659,8 @@ impl<P: OdeProblem> Bdf<P> {
 impl<P: OdeProblem> Stepper for Bdf<P> {
     type Problem = P;
 
+    field_accessors!(h_next = h_next);
+
     fn method_name(&self) -> &'static str {
         BDF_INFO.name
     }
@@ -667,32 +669,8 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         self.bdf.max_order
     }
 
-    fn problem(&self) -> &P {
-        &self.problem
-    }
-
-    fn problem_mut(&mut self) -> &mut P {
-        &mut self.problem
-    }
-
-    fn t(&self) -> f64 {
-        self.t
-    }
-
     fn y(&self) -> &[f64] {
         &self.z[..self.n]
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.t_prev
-    }
-
-    fn h_next(&self) -> f64 {
-        self.h_next
-    }
-
-    fn set_stop_time(&mut self, t_stop: Option<f64>) {
-        self.t_stop = t_stop;
     }
 
     fn dense_order(&self) -> usize {
@@ -795,10 +773,6 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         check_state(self.n, t, y)?;
         self.z[..self.n].copy_from_slice(y);
         self.restart(t)
-    }
-
-    fn stats(&self) -> &Stats {
-        &self.stats
     }
 }
 

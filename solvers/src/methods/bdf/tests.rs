@@ -2,26 +2,9 @@
 //! `validation/tests/bdf.rs`).
 
 use super::{Bdf, BdfOptions, MAX_ORDER};
+use crate::test_problems::{max_diff, Riccati};
 use crate::{integrate_to, DenseMatrix, MassMatrix, OdeProblem, Options, SolverError, Stepper};
 use std::cell::Cell;
-
-/// y' = -y², y(0) = 1: y = 1/(1+t), defined for t > -1.
-struct Riccati;
-impl OdeProblem for Riccati {
-    fn dim(&self) -> usize {
-        1
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = -y[0] * y[0];
-    }
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
-        jac[(0, 0)] = -2.0 * y[0];
-        true
-    }
-    fn is_autonomous(&self) -> bool {
-        true
-    }
-}
 
 /// A stiff linear system with known solution: y1' = -y1 + y2, y2' = -1000 (y2 - cos t) - sin t.
 /// y2 = cos t exactly from y2(0) = 1; y1 then solves y1' = -y1 + cos t.
@@ -89,10 +72,6 @@ impl OdeProblem for DenseMass {
     fn mass(&self) -> MassMatrix<'_> {
         MassMatrix::Dense(&self.m)
     }
-}
-
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 #[test]

@@ -17,7 +17,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, field_accessors, next_step, span_to_stop, Stepper};
 
 /// Largest number of stages of any registered explicit tableau.
 pub const MAX_STAGES: usize = 16;
@@ -155,6 +155,8 @@ impl<P: OdeProblem> Erk<P> {
 impl<P: OdeProblem> Stepper for Erk<P> {
     type Problem = P;
 
+    field_accessors!(h_next = h);
+
     fn method_name(&self) -> &'static str {
         self.tab.name
     }
@@ -163,32 +165,8 @@ impl<P: OdeProblem> Stepper for Erk<P> {
         self.tab.order
     }
 
-    fn problem(&self) -> &P {
-        &self.problem
-    }
-
-    fn problem_mut(&mut self) -> &mut P {
-        &mut self.problem
-    }
-
-    fn t(&self) -> f64 {
-        self.t
-    }
-
     fn y(&self) -> &[f64] {
         &self.y
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.t_prev
-    }
-
-    fn h_next(&self) -> f64 {
-        self.h
-    }
-
-    fn set_stop_time(&mut self, t_stop: Option<f64>) {
-        self.t_stop = t_stop;
     }
 
     fn dense_order(&self) -> usize {
@@ -310,10 +288,6 @@ impl<P: OdeProblem> Stepper for Erk<P> {
         check_state(self.n, t, y)?;
         self.y.copy_from_slice(y);
         self.restart(t)
-    }
-
-    fn stats(&self) -> &Stats {
-        &self.stats
     }
 }
 

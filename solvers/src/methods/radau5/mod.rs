@@ -111,7 +111,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, field_accessors, next_step, span_to_stop, Stepper};
 
 /// The registry entry of `radau5`.
 pub const RADAU5_INFO: MethodInfo = MethodInfo {
@@ -601,6 +601,8 @@ fn thirds_mut(v: &mut [f64], n: usize) -> [&mut [f64]; 3] {
 impl<P: OdeProblem> Stepper for Radau5<P> {
     type Problem = P;
 
+    field_accessors!(h_next = h);
+
     fn method_name(&self) -> &'static str {
         RADAU5_INFO.name
     }
@@ -609,32 +611,8 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
         RADAU5_INFO.order
     }
 
-    fn problem(&self) -> &P {
-        &self.problem
-    }
-
-    fn problem_mut(&mut self) -> &mut P {
-        &mut self.problem
-    }
-
-    fn t(&self) -> f64 {
-        self.t
-    }
-
     fn y(&self) -> &[f64] {
         &self.y
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.t_prev
-    }
-
-    fn h_next(&self) -> f64 {
-        self.h
-    }
-
-    fn set_stop_time(&mut self, t_stop: Option<f64>) {
-        self.t_stop = t_stop;
     }
 
     fn dense_order(&self) -> usize {
@@ -800,10 +778,6 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
         check_state(self.n, t, y)?;
         self.y.copy_from_slice(y);
         self.restart(t)
-    }
-
-    fn stats(&self) -> &Stats {
-        &self.stats
     }
 }
 

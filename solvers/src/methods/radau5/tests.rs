@@ -2,47 +2,9 @@
 //! rules, honest counters, typed failures, `reinit`.
 
 use super::Radau5;
+use crate::test_problems::{max_diff, rotation_exact, Riccati, RotationFd as Rotation};
 use crate::{integrate_at_times, integrate_to, DenseMatrix, MassMatrix, OdeProblem, Options, SolverError, Stepper};
 use std::cell::Cell;
-
-/// y' = -y², y(0) = 1: y = 1/(1+t).
-struct Riccati;
-impl OdeProblem for Riccati {
-    fn dim(&self) -> usize {
-        1
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = -y[0] * y[0];
-    }
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
-        jac[(0, 0)] = -2.0 * y[0];
-        true
-    }
-    fn is_autonomous(&self) -> bool {
-        true
-    }
-}
-
-/// Non-autonomous nonlinear rotation on the unit circle (as in the Rosenbrock tests):
-/// `y' = ω K y + (1 - |y|²) y`, `ω = (1 + t)|y|²`; from (1, 0), y = (cos φ, sin φ),
-/// φ = t + t²/2. No analytic Jacobian: finite differences.
-struct Rotation;
-impl OdeProblem for Rotation {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let r2 = y[0] * y[0] + y[1] * y[1];
-        let w = (1.0 + t) * r2;
-        dy[0] = -w * y[1] + (1.0 - r2) * y[0];
-        dy[1] = w * y[0] + (1.0 - r2) * y[1];
-    }
-}
-
-fn rotation_exact(t: f64) -> Vec<f64> {
-    let phi = t + 0.5 * t * t;
-    vec![phi.cos(), phi.sin()]
-}
 
 /// The rotation written as `M y' = M g(t, y)` with a dense, non-diagonal, invertible
 /// `M`: same solution, exercises the general mass-matrix paths.
@@ -137,10 +99,6 @@ impl<P: OdeProblem> OdeProblem for Counted<P> {
     fn mass(&self) -> MassMatrix<'_> {
         self.inner.mass()
     }
-}
-
-fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 fn fixed(h: f64) -> Options {

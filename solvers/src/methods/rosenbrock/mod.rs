@@ -28,7 +28,7 @@ use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
-use crate::stepper::{all_finite, check_dense_request, check_state, next_step, span_to_stop, Stepper};
+use crate::stepper::{all_finite, check_dense_request, check_state, field_accessors, next_step, span_to_stop, Stepper};
 
 /// A Rosenbrock integrator for problem `P` running one tableau.
 #[derive(Debug)]
@@ -255,6 +255,8 @@ fn combine2(u: &[f64], n: usize, base: &[f64], a: &[f64], ya: &mut [f64], c: &[f
 impl<P: OdeProblem> Stepper for Rosenbrock<P> {
     type Problem = P;
 
+    field_accessors!(h_next = h);
+
     fn method_name(&self) -> &'static str {
         self.tab.name
     }
@@ -263,32 +265,8 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
         self.tab.order
     }
 
-    fn problem(&self) -> &P {
-        &self.problem
-    }
-
-    fn problem_mut(&mut self) -> &mut P {
-        &mut self.problem
-    }
-
-    fn t(&self) -> f64 {
-        self.t
-    }
-
     fn y(&self) -> &[f64] {
         &self.y
-    }
-
-    fn t_prev(&self) -> f64 {
-        self.t_prev
-    }
-
-    fn h_next(&self) -> f64 {
-        self.h
-    }
-
-    fn set_stop_time(&mut self, t_stop: Option<f64>) {
-        self.t_stop = t_stop;
     }
 
     fn dense_order(&self) -> usize {
@@ -386,10 +364,6 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
         self.y.copy_from_slice(y);
         self.restart(t)
     }
-
-    fn stats(&self) -> &Stats {
-        &self.stats
-    }
 }
 
 /// Largest number of stages of any registered Rosenbrock tableau.
@@ -398,61 +372,8 @@ pub const MAX_STAGES: usize = 8;
 #[cfg(test)]
 mod tests {
     use super::{rodas4::RODAS4, rodas5p::RODAS5P, ros3p::ROS3P, Rosenbrock, RosenbrockTableau, MAX_STAGES};
-    use crate::{integrate_at_times, integrate_to, DenseMatrix, OdeProblem, Options, Stepper};
-
-    /// y' = -y², y(0) = 1: y = 1/(1+t). Autonomous, scalar.
-    struct Riccati;
-    impl OdeProblem for Riccati {
-        fn dim(&self) -> usize {
-            1
-        }
-        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-            dy[0] = -y[0] * y[0];
-        }
-        fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
-            jac[(0, 0)] = -2.0 * y[0];
-            true
-        }
-        fn is_autonomous(&self) -> bool {
-            true
-        }
-    }
-
-    /// A non-autonomous nonlinear rotation on the unit circle:
-    /// `y' = ω K y + (1 - |y|²) y`, `ω = (1 + t)|y|²`, `K` the rotation by π/2.
-    /// From y(0) = (1, 0): y = (cos φ, sin φ), φ = t + t²/2.
-    struct Rotation;
-    impl OdeProblem for Rotation {
-        fn dim(&self) -> usize {
-            2
-        }
-        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-            let r2 = y[0] * y[0] + y[1] * y[1];
-            let w = (1.0 + t) * r2;
-            dy[0] = -w * y[1] + (1.0 - r2) * y[0];
-            dy[1] = w * y[0] + (1.0 - r2) * y[1];
-        }
-        fn jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
-            // J = 2(1+t) (K y) yᵀ + ω K + (1 - |y|²) I - 2 y yᵀ.
-            let r2 = y[0] * y[0] + y[1] * y[1];
-            let w = (1.0 + t) * r2;
-            let ky = [-y[1], y[0]];
-            let kmat = [[0.0, -1.0], [1.0, 0.0]];
-            for i in 0..2 {
-                for j in 0..2 {
-                    let id = if i == j { 1.0 } else { 0.0 };
-                    jac[(i, j)] = 2.0 * (1.0 + t) * ky[i] * y[j] + w * kmat[i][j] + (1.0 - r2) * id - 2.0 * y[i] * y[j];
-                }
-            }
-            true
-        }
-        fn time_derivative(&self, _t: f64, y: &[f64], out: &mut [f64]) -> bool {
-            let r2 = y[0] * y[0] + y[1] * y[1];
-            out[0] = -r2 * y[1];
-            out[1] = r2 * y[0];
-            true
-        }
-    }
+    use crate::test_problems::{max_diff, riccati_exact, rotation_exact, Riccati, Rotation};
+    use crate::{integrate_at_times, integrate_to, OdeProblem, Options, Stepper};
 
     /// Max-norm error at `t_end` of a fixed-step run with step `h`.
     fn error_at_end<P: OdeProblem>(p: P, tab: &'static RosenbrockTableau, y0: &[f64], h: f64, exact: &[f64]) -> f64 {
@@ -480,19 +401,6 @@ mod tests {
         let times: Vec<f64> = (0..steps).map(|k| (k as f64 + 0.5) * h).collect();
         let traj = integrate_at_times(&mut s, &times).unwrap();
         times.iter().enumerate().map(|(i, &t)| max_diff(traj.state(i), &exact(t))).fold(0.0, f64::max)
-    }
-
-    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
-    }
-
-    fn riccati_exact(t: f64) -> Vec<f64> {
-        vec![1.0 / (1.0 + t)]
-    }
-
-    fn rotation_exact(t: f64) -> Vec<f64> {
-        let phi = t + 0.5 * t * t;
-        vec![phi.cos(), phi.sin()]
     }
 
     /// `log2(err(h)/err(h/2))` for `h = h0, h0/2, h0/4, h0/8` must all be within 0.3 of
