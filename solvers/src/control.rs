@@ -26,8 +26,8 @@ pub struct PiController {
     err_prev: f64,
     rejected_last: bool,
     /// `(safety, k, safety^k)` of the last call: the target is the same for
-    /// every step of a method, and a `powf` is a tenth of the per-step overhead
-    /// of a small problem.
+    /// every step of a method, so its `powf` (a library call of ~150
+    /// instructions) is made once, not per step.
     target_cache: (f64, f64, f64),
 }
 

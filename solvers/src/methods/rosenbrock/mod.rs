@@ -188,7 +188,6 @@ impl<P: OdeProblem> Rosenbrock<P> {
     fn stages(&mut self, h: f64) -> bool {
         let (n, tab) = (self.n, self.tab);
         let autonomous = self.problem.is_autonomous();
-        let identity = self.problem.mass().is_identity();
         for i in 0..tab.stages() {
             let (done, rest) = self.u.split_at_mut(i * n);
             let ui = &mut rest[..n];
@@ -199,11 +198,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
                 combine2(done, n, &self.y, tab.a[i], &mut self.ytmp, tab.c[i], 1.0 / h, &mut self.cu);
                 self.problem.rhs(self.t + tab.alpha[i] * h, &self.ytmp, ui);
                 self.stats.rhs_evals += 1;
-                if identity {
-                    axpy(1.0, &self.cu, ui);
-                } else {
-                    self.problem.mass().apply_add(1.0, &self.cu, ui);
-                }
+                self.problem.mass().apply_add(1.0, &self.cu, ui);
             }
             if !autonomous {
                 axpy(h * tab.gamma_sum[i], &self.dfdt, ui);
