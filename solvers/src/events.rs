@@ -82,6 +82,7 @@ pub struct EventLocator {
     y_tmp: Vec<f64>,
     restart_t: f64,
     recent: Vec<f64>,
+    evaluations: usize,
 }
 
 /// Time tolerance at `t`: a few units in the last place.
@@ -120,13 +121,22 @@ impl EventLocator {
             y_tmp: vec![0.0; dim],
             restart_t: f64::NAN,
             recent: Vec::new(),
+            evaluations: 0,
         })
+    }
+
+    /// Evaluations of the event functions so far (each evaluates the whole set;
+    /// CVODE's `nge`).
+    #[must_use]
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
     }
 
     /// Records the signs at a (re)start point `(t, y)`.
     pub fn start<E: EventSet + ?Sized>(&mut self, events: &E, t: f64, y: &[f64]) {
         self.resize(events.event_count());
         events.eval_events(t, y, &mut self.g_lo);
+        self.evaluations += 1;
         self.t_lo = t;
         self.restart_t = t;
     }
@@ -182,6 +192,7 @@ impl EventLocator {
         into_hi: bool,
     ) -> Result<()> {
         let g = if into_hi { &mut self.g_hi } else { &mut self.g_tmp };
+        self.evaluations += 1;
         if t == stepper.t() {
             events.eval_events(t, stepper.y(), g);
         } else {
@@ -231,6 +242,7 @@ impl EventLocator {
         // A later check of the same step (non-terminal events) resumes from the event.
         self.t_lo = t_ev;
         events.eval_events(t_ev, &y, &mut self.g_lo);
+        self.evaluations += 1;
         Ok(Some(Root { t: t_ev, fired, y }))
     }
 

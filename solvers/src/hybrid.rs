@@ -83,6 +83,9 @@ pub struct HybridRun<M> {
     pub switches: Vec<ModeSwitch<M>>,
     /// Time reached (`t_end`, or earlier if a transition stopped the run).
     pub t_final: f64,
+    /// Evaluations of the guard functions (each evaluates the whole set of the
+    /// current mode; CVODE's `nge`).
+    pub event_evals: usize,
 }
 
 /// Integrates a hybrid system from the stepper's current point to `t_end`, sampling
@@ -120,8 +123,13 @@ where
     let mut locator = EventLocator::new(stepper.problem().event_count(), n, opts.events.clone())?;
     locator.start(stepper.problem(), t0, stepper.y());
 
-    let mut run =
-        HybridRun { samples: Trajectory::new(n), sample_modes: Vec::new(), switches: Vec::new(), t_final: t0 };
+    let mut run = HybridRun {
+        samples: Trajectory::new(n),
+        sample_modes: Vec::new(),
+        switches: Vec::new(),
+        t_final: t0,
+        event_evals: 0,
+    };
     let mut next = sample_times.partition_point(|&t| t < t0);
     let mut buf = vec![0.0; n];
     while stepper.t() < t_end {
@@ -147,6 +155,7 @@ where
                 Transition::Continue => continue,
                 Transition::Stop => {
                     run.t_final = t;
+                    run.event_evals = locator.evaluations();
                     return Ok(run);
                 }
                 Transition::Switch(to) => {
@@ -164,6 +173,7 @@ where
         }
     }
     run.t_final = stepper.t();
+    run.event_evals = locator.evaluations();
     Ok(run)
 }
 

@@ -7,8 +7,12 @@
 pub struct Stats {
     /// Accepted steps.
     pub steps: usize,
-    /// Rejected steps (error test failures and failed Newton iterations).
+    /// Rejected step attempts, for any reason: error-test failures, Newton
+    /// failures, singular or non-finite iteration results.
     pub rejected: usize,
+    /// Error-test failures (CVODE's `netf`): attempts whose local error estimate
+    /// exceeded the tolerance.
+    pub error_test_failures: usize,
     /// Right-hand-side evaluations, including those of finite differences.
     pub rhs_evals: usize,
     /// Jacobian evaluations (analytic or finite-difference).
@@ -19,7 +23,7 @@ pub struct Stats {
     pub linear_solves: usize,
     /// Newton iterations (implicit methods only).
     pub newton_iters: usize,
-    /// Newton convergence failures (implicit methods only).
+    /// Newton convergence failures (implicit methods only; CVODE's `ncfn`).
     pub newton_failures: usize,
 }
 
@@ -35,5 +39,6 @@ impl Stats {
         self.linear_solves += other.linear_solves;
         self.newton_iters += other.newton_iters;
         self.newton_failures += other.newton_failures;
+        self.error_test_failures += other.error_test_failures;
     }
 }

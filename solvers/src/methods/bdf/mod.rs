@@ -710,6 +710,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     }
                     // Error-test failure.
                     self.stats.rejected += 1;
+                    self.stats.error_test_failures += 1;
                     err_fails += 1;
                     after_failure = true;
                     self.z.copy_from_slice(&self.z_saved);

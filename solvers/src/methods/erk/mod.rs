@@ -227,7 +227,9 @@ impl<P: OdeProblem> Stepper for Erk<P> {
             let fixed = self.opts.fixed_step.is_some();
             if !err.is_finite() || (err > 1.0 && !fixed) {
                 self.stats.rejected += 1;
-                if !err.is_finite() {
+                if err.is_finite() {
+                    self.stats.error_test_failures += 1;
+                } else {
                     nonfinite += 1;
                     if nonfinite >= 10 {
                         return Err(SolverError::NonFinite { t: self.t });

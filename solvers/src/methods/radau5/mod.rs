@@ -703,6 +703,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             }
             if !fixed && err >= 1.0 {
                 self.stats.rejected += 1;
+                self.stats.error_test_failures += 1;
                 self.h = if self.first { 0.1 * h } else { h / quot };
                 self.last_rejected = true;
                 if !self.jac_fresh {

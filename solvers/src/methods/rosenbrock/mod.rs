@@ -307,7 +307,9 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
             let fixed = self.opts.fixed_step.is_some();
             if !err.is_finite() || (err > 1.0 && !fixed) {
                 self.stats.rejected += 1;
-                if !err.is_finite() {
+                if err.is_finite() {
+                    self.stats.error_test_failures += 1;
+                } else {
                     failures += 1;
                     if failures >= 10 {
                         return Err(SolverError::NonFinite { t: self.t });
