@@ -8,7 +8,8 @@
 //! zero, and the block sticks if the holding force is within the limit there.
 
 use crate::catalog::ModelInstance;
-use crate::contact::ContactMode;
+use crate::contact::{ContactMode, Model, SlidingBody};
+use crate::energy::{EnergyAccount, Power};
 use crate::error::ModelError;
 use crate::params::{check, ParamSet, ParamSpec, ParamValue};
 use stickslip_solvers::DenseMatrix;
@@ -148,35 +149,33 @@ impl Belt {
     fn static_limit_force(&self) -> f64 {
         self.friction.static_limit()
     }
+}
 
-    /// Energy account rates at `(x, v)`: (power put in by the belt's friction force,
-    /// power dissipated by the damper). Stored energy is `m v²/2 + k x²/2`, so
-    /// `d/dt stored = input - damper` in every mode.
-    #[must_use]
-    pub fn power(&self, y: &[f64]) -> (f64, f64) {
-        self.power_in(self.mode, y)
-    }
-
-    /// Stored energy `m v²/2 + k x²/2` \[J\] at `(x, v)`.
-    #[must_use]
-    pub fn energy(&self, y: &[f64]) -> f64 {
+/// The belt's account: stored `m v²/2 + k x²/2`; the belt drives the block through
+/// the friction force `f` (in stick the holding force), putting in `f vdr`; the
+/// damper dissipates `c v²` and the contact `f (vdr - v)` (zero while stuck), so
+/// that `dE/dt = f v - c v² = input - dissipated` in every mode.
+impl EnergyAccount for Belt {
+    fn stored(&self, _t: f64, y: &[f64]) -> f64 {
         0.5 * (self.m * y[1] * y[1] + self.k * y[0] * y[0])
     }
 
-    /// [`Belt::power`] as it is in `mode` (for states sampled in an earlier mode).
-    #[must_use]
-    pub fn power_in(&self, mode: ContactMode, y: &[f64]) -> (f64, f64) {
-        let b = Self { mode, ..self.clone() };
-        b.power_current(y)
-    }
-
-    fn power_current(&self, y: &[f64]) -> (f64, f64) {
+    fn power(&self, _t: f64, y: &[f64]) -> Power {
         let (x, v) = (y[0], y[1]);
         let f = match self.mode {
             ContactMode::Stick => self.holding_force(x),
             _ => self.friction_force(self.vdr - v).0,
         };
-        (f * v, self.c * v * v)
+        Power { input: f * self.vdr, dissipated: self.c * v * v + f * (self.vdr - v) }
+    }
+}
+
+impl Model for Belt {
+    fn sliding_body(&self) -> Option<SlidingBody> {
+        Some(SlidingBody { position: 0, velocity: 1 })
+    }
+    fn energy_account(&self) -> Option<&dyn EnergyAccount> {
+        Some(self)
     }
 }
 
@@ -368,4 +367,35 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         reference: None,
         sliding_velocity: Some(1),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `dE/dt = input - dissipated` pointwise in every mode and for both laws
+    /// (central differences along the flow: the identity derived in the
+    /// `EnergyAccount` impl), and the contact dissipates nothing while stuck.
+    #[test]
+    fn energy_balance_holds_in_every_mode() {
+        for friction in [BeltFriction::Coulomb { fs: 2.0, fk: 1.0 }, BeltFriction::Falling { fs: 2.0, delta: 3.0 }] {
+            let mut belt = Belt::new(1.0, 100.0, 0.3, 0.05, friction).unwrap();
+            for (mode, v) in [(ContactMode::SlipPlus, 0.02), (ContactMode::SlipMinus, 0.09), (ContactMode::Stick, 0.05)]
+            {
+                belt.mode = mode;
+                let y = [0.013, v];
+                let mut dy = [0.0; 2];
+                belt.rhs(0.0, &y, &mut dy);
+                let h = 1e-7;
+                let e = |s: f64| belt.stored(0.0, &[y[0] + s * dy[0], y[1] + s * dy[1]]);
+                let de = (e(h) - e(-h)) / (2.0 * h);
+                let p = belt.power(0.0, &y);
+                assert!((de - (p.input - p.dissipated)).abs() < 1e-9, "{friction:?} {mode:?}: {de} vs {p:?}");
+                assert!(p.dissipated >= 0.0);
+                if mode == ContactMode::Stick {
+                    assert_eq!(p.dissipated, 0.3 * v * v);
+                }
+            }
+        }
+    }
 }

@@ -1,11 +1,14 @@
 //! The discrete modes shared by every model, and what a stick–slip run reports.
 //!
-//! Every model of the catalog is a [`HybridSystem`] with [`ContactMode`] modes; a
-//! smooth problem is one with a single mode and no guards ([`Smooth`]), so one driver
-//! (`stickslip_solvers::run_hybrid`) runs them all.
+//! Every model of the catalog is a [`Model`]: a [`HybridSystem`] with
+//! [`ContactMode`] modes that may name a sliding body and offer an energy account;
+//! a smooth problem is one with a single mode and no guards ([`Smooth`]), so one
+//! driver (`stickslip_solvers::run_hybrid`) runs them all.
 
+use crate::energy::EnergyAccount;
+use crate::observe::Observed;
 use stickslip_solvers::{
-    DenseMatrix, EventSet, HybridSystem, MassMatrix, ModeSwitch, OdeProblem, Result as SolverResult, Transition,
+    DenseMatrix, EventSet, HybridSystem, MassMatrix, OdeProblem, Result as SolverResult, Transition,
 };
 
 /// Mode of a frictional contact (or `Smooth` for models without one).
@@ -107,80 +110,152 @@ impl<P: OdeProblem> HybridSystem for Smooth<P> {
     }
 }
 
-/// The boxed hybrid system every catalog model is.
-pub type DynModel = Box<dyn HybridSystem<Mode = ContactMode> + Send + Sync>;
+/// The state components of a model's sliding body (the grinder's table, the
+/// block on the belt).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SlidingBody {
+    /// Index of its position.
+    pub position: usize,
+    /// Index of its velocity (the sliding velocity, relative to the slideway).
+    pub velocity: usize,
+}
+
+/// A model of the catalog: a hybrid system with contact modes that says what it
+/// has beyond the equations (both default to nothing).
+pub trait Model: HybridSystem<Mode = ContactMode> + Send + Sync {
+    /// The sliding body whose motion the stick–slip summary describes.
+    fn sliding_body(&self) -> Option<SlidingBody> {
+        None
+    }
+    /// The model's energy account, evaluated in its current mode.
+    fn energy_account(&self) -> Option<&dyn EnergyAccount> {
+        None
+    }
+}
+
+impl<M: Model + ?Sized> Model for Box<M> {
+    fn sliding_body(&self) -> Option<SlidingBody> {
+        (**self).sliding_body()
+    }
+    fn energy_account(&self) -> Option<&dyn EnergyAccount> {
+        (**self).energy_account()
+    }
+}
+
+impl<P: OdeProblem + Send + Sync> Model for Smooth<P> {}
+
+/// The boxed model every catalog entry is.
+pub type DynModel = Box<dyn Model>;
 
 /// Boxes a smooth problem as a [`DynModel`].
 pub fn smooth<P: OdeProblem + Send + Sync + 'static>(p: P) -> DynModel {
     Box::new(Smooth(p))
 }
 
-/// Stick–slip summary over the last complete cycle (slip start to slip start).
+/// Stick–slip summary over the last complete cycle (slip start to slip start), every
+/// figure located on the dense output.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleSummary {
-    /// Cycle length (s).
+    /// Cycle length (s), between the located slip starts.
     pub period: f64,
-    /// Time stuck within the cycle (s).
+    /// Time stuck within the cycle (s), from the located switches.
     pub stick_time: f64,
-    /// Largest sampled sliding velocity within the cycle (m/s).
+    /// Largest sliding velocity within the cycle (m/s): located maxima and switch states.
     pub v_max: f64,
+    /// Smallest sliding velocity within the cycle (m/s).
+    pub v_min: f64,
+    /// Mean sliding velocity (m/s): the displacement between the states at the two
+    /// slip starts over the period.
+    pub v_mean: f64,
+    /// Half the peak-to-peak range of the sliding velocity, `(v_max - v_min) / 2`.
+    pub amplitude: f64,
 }
 
-/// The summary of a run whose switches are `switches`, with `(t, v)` samples of the
-/// sliding velocity, ending at `t_end`. `None` unless the motion is periodic at the
-/// end: at least two complete cycles, the last two periods equal to 1%, and the last
-/// cycle start within two periods of `t_end` (so a stick–slip that died out, as in
-/// phase II, reports no cycle).
+/// The summary of the observed run `obs`. `None` without a sliding body or unless
+/// the motion is periodic at the end: at least two complete cycles, the last two
+/// periods equal to 1%, and the last cycle start within two periods of the end (so
+/// a stick–slip that died out, as in phase II, reports no cycle).
 #[must_use]
-pub fn cycle_summary(switches: &[ModeSwitch<ContactMode>], t: &[f64], v: &[f64], t_end: f64) -> Option<CycleSummary> {
-    let starts: Vec<f64> =
-        switches.iter().filter(|s| ContactMode::switch_kind(s.from, s.to) == "slip").map(|s| s.t).collect();
+pub fn cycle_summary(obs: &Observed) -> Option<CycleSummary> {
+    let body = obs.body?;
+    let starts: Vec<usize> = (0..obs.switches.len())
+        .filter(|&k| ContactMode::switch_kind(obs.switches[k].1, obs.switches[k].2) == "slip")
+        .collect();
     if starts.len() < 3 {
         return None;
     }
-    let (a, b, c) = (starts[starts.len() - 3], starts[starts.len() - 2], starts[starts.len() - 1]);
-    let (p_prev, period) = (b - a, c - b);
-    if (period - p_prev).abs() > 0.01 * period || t_end - c > 2.0 * period {
+    let t = |k: usize| obs.switches[k].0;
+    let (a, kb, kc) = (starts[starts.len() - 3], starts[starts.len() - 2], starts[starts.len() - 1]);
+    let (b, c) = (t(kb), t(kc));
+    let (p_prev, period) = (b - t(a), c - b);
+    if (period - p_prev).abs() > 0.01 * period || obs.t_end - c > 2.0 * period {
         return None;
     }
-    let stick_time = switches
-        .iter()
-        .filter(|s| s.t >= b && s.t < c && ContactMode::switch_kind(s.from, s.to) == "stick")
-        .map(|s| c - s.t)
-        .next()
-        .unwrap_or(0.0);
-    let v_max = t.iter().zip(v).filter(|(ti, _)| **ti >= b && **ti <= c).map(|(_, vi)| *vi).fold(f64::NAN, f64::max);
-    Some(CycleSummary { period, stick_time, v_max })
+    let stick_time = (kb..kc)
+        .find(|&k| ContactMode::switch_kind(obs.switches[k].1, obs.switches[k].2) == "stick")
+        .map_or(0.0, |k| c - t(k));
+    let (v_min, v_max) = obs.velocity_range(b, c)?;
+    let x = |k: usize| obs.switch_states.state(k)[body.position];
+    let v_mean = (x(kc) - x(kb)) / period;
+    Some(CycleSummary { period, stick_time, v_max, v_min, v_mean, amplitude: 0.5 * (v_max - v_min) })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use stickslip_solvers::Trajectory;
 
-    fn sw(t: f64, from: ContactMode, to: ContactMode) -> ModeSwitch<ContactMode> {
-        ModeSwitch { t, from, to }
+    /// A hand-made record: slip starts at 1, 2, 3, sticking from 1.6 and 2.6; the
+    /// position advances by 0.5 per cycle; velocity maxima 5 (t = 1.3), 4 (t = 2.3).
+    fn record(t_end: f64) -> Observed {
+        use ContactMode::{SlipPlus, Stick};
+        let sw = [(1.0, Stick, SlipPlus), (1.6, SlipPlus, Stick), (2.0, Stick, SlipPlus), (2.6, SlipPlus, Stick)];
+        let mut switches: Vec<_> = sw.to_vec();
+        switches.push((3.0, Stick, SlipPlus));
+        let mut switch_states = Trajectory::new(2);
+        for (k, s) in switches.iter().enumerate() {
+            switch_states.push(s.0, &[0.25 * k as f64, 0.0]);
+        }
+        let mut maxima = Trajectory::new(2);
+        maxima.push(1.3, &[0.1, 5.0]);
+        maxima.push(2.3, &[0.6, 4.0]);
+        Observed {
+            body: Some(SlidingBody { position: 0, velocity: 1 }),
+            t0: 0.0,
+            y0: vec![0.0, 0.0],
+            mode0: Stick,
+            t_end,
+            y_end: vec![1.0, 0.0],
+            switches,
+            switch_states,
+            maxima,
+            minima: Trajectory::new(2),
+            levels: Vec::new(),
+            crossings: Trajectory::new(2),
+            level_of: Vec::new(),
+            marks: Trajectory::new(2),
+            energy: None,
+        }
     }
 
     #[test]
     fn summary_of_a_regular_cycle_and_of_a_dying_one() {
         use ContactMode::{SlipPlus, Stick};
-        // Slip starts at 1, 2, 3; sticking starts at 1.6, 2.6: period 1, stick 0.4.
-        let s = [
-            sw(1.0, Stick, SlipPlus),
-            sw(1.6, SlipPlus, Stick),
-            sw(2.0, Stick, SlipPlus),
-            sw(2.6, SlipPlus, Stick),
-            sw(3.0, Stick, SlipPlus),
-        ];
-        let t = [2.0, 2.2, 2.4, 2.7, 3.1];
-        let v = [0.0, 5.0, 3.0, 0.0, 9.0];
-        let sum = cycle_summary(&s, &t, &v, 3.5).unwrap();
+        let obs = record(3.5);
+        let sum = cycle_summary(&obs).unwrap();
+        // Period 1, stick 0.4 (2.6 to 3), v_max the maximum inside [2, 3], not the
+        // larger one of the cycle before; displacement 0.5 over the period.
         assert!((sum.period - 1.0).abs() < 1e-15 && (sum.stick_time - 0.4).abs() < 1e-15);
-        assert_eq!(sum.v_max, 5.0);
+        assert_eq!((sum.v_max, sum.v_min, sum.amplitude), (4.0, 0.0, 2.0));
+        assert!((sum.v_mean - 0.5).abs() < 1e-15);
         // Long after the last cycle (stick-slip died out): no summary.
-        assert!(cycle_summary(&s, &t, &v, 10.0).is_none());
+        assert!(cycle_summary(&record(10.0)).is_none());
         // Too few cycles.
-        assert!(cycle_summary(&s[..3], &t, &v, 3.5).is_none());
+        let mut short = record(3.5);
+        short.switches.truncate(3);
+        assert!(cycle_summary(&short).is_none());
+        // No sliding body.
+        assert!(cycle_summary(&Observed { body: None, ..record(3.5) }).is_none());
         assert_eq!(ContactMode::switch_kind(SlipPlus, Stick), "stick");
         assert_eq!(ContactMode::switch_kind(Stick, SlipPlus), "slip");
         assert_eq!(ContactMode::switch_kind(SlipPlus, ContactMode::SlipPlusHeld), "mode");

@@ -9,12 +9,15 @@ pub mod accuracy;
 pub mod belt;
 pub mod catalog;
 pub mod contact;
+pub mod energy;
 pub mod error;
 pub mod grinder;
+pub mod motion;
+pub mod observe;
 pub mod params;
 pub mod testset;
 
 pub use catalog::{build_model, model_names, model_params, ModelInstance};
-pub use contact::{ContactMode, DynModel};
+pub use contact::{ContactMode, DynModel, Model, SlidingBody};
 pub use error::ModelError;
 pub use params::{ParamSet, ParamSpec, ParamValue};

@@ -90,7 +90,8 @@ fn time_tol(t: f64) -> f64 {
     4.0 * f64::EPSILON * t.abs().max(f64::MIN_POSITIVE)
 }
 
-fn crosses(dir: Direction, a: f64, b: f64) -> bool {
+/// Whether the values `a` then `b` of a function are a sign change in direction `dir`.
+pub(crate) fn crosses(dir: Direction, a: f64, b: f64) -> bool {
     match dir {
         Direction::Rising => a < 0.0 && b >= 0.0,
         Direction::Falling => a > 0.0 && b <= 0.0,
@@ -255,11 +256,48 @@ impl EventLocator {
         ta: f64,
         tb: f64,
     ) -> Result<f64> {
-        let dir = events.direction(i);
-        let (mut a, mut b) = (ta, tb);
-        let (mut ga, mut gb) = (self.g_lo[i], self.g_hi[i]);
+        let bracket = Bracket { dir: events.direction(i), a: ta, b: tb, ga: self.g_lo[i], gb: self.g_hi[i] };
+        bracket.refine(self.opts.max_iterations, |t| {
+            self.eval_at(stepper, events, t, false)?;
+            Ok(self.g_tmp[i])
+        })
+    }
+
+    fn note_event(&mut self, t: f64) -> Result<()> {
+        self.recent.push(t);
+        let n = self.opts.zeno_count;
+        if self.recent.len() > n {
+            self.recent.remove(0);
+        }
+        if self.recent.len() == n {
+            let window = self.recent[n - 1] - self.recent[0];
+            if window <= self.opts.zeno_window * t.abs().max(1.0) {
+                return Err(SolverError::Zeno { t, count: n, window });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A sign change of a function in direction `dir` between `a` (value `ga`) and `b`
+/// (value `gb`), shared by the event locator and the monitors.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Bracket {
+    pub dir: Direction,
+    pub a: f64,
+    pub b: f64,
+    pub ga: f64,
+    pub gb: f64,
+}
+
+impl Bracket {
+    /// Illinois regula falsi (bisection when an iterate would leave the bracket) with
+    /// at most `max_iterations` evaluations of `g`, until the bracket is a few ulps of
+    /// `t` wide. Returns its far end, where `g` is on the new side of zero (or on it).
+    pub fn refine(self, max_iterations: usize, mut g: impl FnMut(f64) -> Result<f64>) -> Result<f64> {
+        let Bracket { dir, mut a, mut b, mut ga, mut gb } = self;
         let mut side = 0i8;
-        for _ in 0..self.opts.max_iterations {
+        for _ in 0..max_iterations {
             if b - a <= time_tol(b) {
                 break;
             }
@@ -268,8 +306,7 @@ impl EventLocator {
             if !(t > a && t < b) {
                 t = 0.5 * (a + b);
             }
-            self.eval_at(stepper, events, t, false)?;
-            let gt = self.g_tmp[i];
+            let gt = g(t)?;
             if crosses(dir, ga, gt) || (gt == 0.0 && ga != 0.0) {
                 b = t;
                 gb = gt;
@@ -287,21 +324,6 @@ impl EventLocator {
             }
         }
         Ok(b)
-    }
-
-    fn note_event(&mut self, t: f64) -> Result<()> {
-        self.recent.push(t);
-        let n = self.opts.zeno_count;
-        if self.recent.len() > n {
-            self.recent.remove(0);
-        }
-        if self.recent.len() == n {
-            let window = self.recent[n - 1] - self.recent[0];
-            if window <= self.opts.zeno_window * t.abs().max(1.0) {
-                return Err(SolverError::Zeno { t, count: n, window });
-            }
-        }
-        Ok(())
     }
 }
 

@@ -4,11 +4,16 @@
 //! it holds. The current mode's guards are its [`EventSet`]; when one fires, the
 //! system's [`transition`](HybridSystem::transition) picks the next mode and projects
 //! the state onto it, and the driver restarts the integrator there (methods with
-//! history restart at order one). Every switch is recorded.
+//! history restart at order one). Every switch is recorded, with the state after it.
+//!
+//! [`run_hybrid_observed`] also observes a [`Monitor`] on every step: its roots
+//! (extrema, level crossings) are located on the dense output of the mode in force
+//! and recorded, its integrands integrated, without changing the run.
 
 use crate::error::{Result, SolverError};
 use crate::events::{EventLocator, EventOptions, EventSet, Root};
 use crate::integrate::Trajectory;
+use crate::monitor::{Monitor, MonitorLocator, MonitorLog};
 use crate::options::validate_interval;
 use crate::problem::OdeProblem;
 use crate::stepper::Stepper;
@@ -81,6 +86,9 @@ pub struct HybridRun<M> {
     pub sample_modes: Vec<M>,
     /// Every mode switch, in time order.
     pub switches: Vec<ModeSwitch<M>>,
+    /// The state just after each switch (projected onto the new mode), in the order
+    /// of `switches`.
+    pub switch_states: Trajectory,
     /// Time reached (`t_end`, or earlier if a transition stopped the run).
     pub t_final: f64,
     /// Evaluations of the guard functions (each evaluates the whole set of the
@@ -105,6 +113,29 @@ where
     S: Stepper + ?Sized,
     S::Problem: HybridSystem,
 {
+    run_hybrid_observed(stepper, t_end, sample_times, opts, &mut ()).map(|(run, _)| run)
+}
+
+/// [`run_hybrid`] observing `monitor` on every step (from the initial point, after
+/// the system's [`initialize`](HybridSystem::initialize), to the end): its roots are
+/// located and its integrands integrated on the dense output, piece by piece
+/// between switches, in the mode in force there; the run itself is the same as
+/// without the monitor (a monitor with no functions costs nothing).
+///
+/// # Errors
+/// As [`run_hybrid`].
+pub fn run_hybrid_observed<S, Mon>(
+    stepper: &mut S,
+    t_end: f64,
+    sample_times: &[f64],
+    opts: &HybridOptions,
+    monitor: &mut Mon,
+) -> Result<(HybridRun<<S::Problem as HybridSystem>::Mode>, MonitorLog)>
+where
+    S: Stepper + ?Sized,
+    S::Problem: HybridSystem,
+    Mon: Monitor<S::Problem> + ?Sized,
+{
     if !stepper.has_dense_output() {
         return Err(SolverError::NoDenseOutput(stepper.method_name()));
     }
@@ -122,11 +153,15 @@ where
     stepper.set_stop_time(Some(t_end));
     let mut locator = EventLocator::new(stepper.problem().event_count(), n, opts.events.clone())?;
     locator.start(stepper.problem(), t0, stepper.y());
+    let mut watch = MonitorLocator::new(monitor.root_count(), monitor.integrand_count(), n, &opts.events)?;
+    monitor.begin(stepper.problem(), t0, stepper.y());
+    watch.start(monitor, stepper.problem(), t0, stepper.y());
 
     let mut run = HybridRun {
         samples: Trajectory::new(n),
         sample_modes: Vec::new(),
         switches: Vec::new(),
+        switch_states: Trajectory::new(n),
         t_final: t0,
         event_evals: 0,
     };
@@ -137,6 +172,7 @@ where
         loop {
             let root = locator.check(&*stepper, stepper.problem())?;
             let t_hi = root.as_ref().map_or(stepper.t(), |r| r.t);
+            watch.observe(&*stepper, monitor, t_hi)?;
             // Samples inside this (possibly cut) step, from the current mode's dense output.
             while next < sample_times.len() && sample_times[next] <= t_hi {
                 let ts = sample_times[next];
@@ -156,13 +192,15 @@ where
                 Transition::Stop => {
                     run.t_final = t;
                     run.event_evals = locator.evaluations();
-                    return Ok(run);
+                    return Ok((run, watch.into_log()));
                 }
                 Transition::Switch(to) => {
                     run.switches.push(crate::hybrid::ModeSwitch { t, from, to });
+                    run.switch_states.push(t, &y);
                     stepper.reinit(t, &y)?;
                     stepper.set_stop_time(Some(t_end));
                     locator.start(stepper.problem(), t, &y);
+                    watch.start(monitor, stepper.problem(), t, &y);
                     if opts.sample_switches {
                         run.samples.push(t, &y);
                         run.sample_modes.push(to);
@@ -174,7 +212,7 @@ where
     }
     run.t_final = stepper.t();
     run.event_evals = locator.evaluations();
-    Ok(run)
+    Ok((run, watch.into_log()))
 }
 
 impl<H: HybridSystem + ?Sized> HybridSystem for Box<H> {

@@ -9,7 +9,8 @@
 //!   the drivers in [`integrate`] are written once on top of it.
 //! - [`methods`] holds the methods; [`registry`] builds one by its name.
 //! - [`events`] locates zero crossings on dense output; [`hybrid`] runs multi-mode
-//!   systems (stick–slip) over any method with dense output.
+//!   systems (stick–slip) over any method with dense output; [`monitor`] observes
+//!   extra functions during a run (extrema, integrals) without changing it.
 //! - [`Stats`] counts the work honestly; [`SolverError`] says why and where a run failed.
 
 pub mod control;
@@ -22,6 +23,7 @@ pub mod integrate;
 pub mod linalg;
 pub mod linalg_complex;
 pub mod methods;
+pub mod monitor;
 pub mod norm;
 pub mod options;
 pub mod problem;
@@ -33,10 +35,11 @@ mod test_problems;
 
 pub use error::{Result, SolverError};
 pub use events::{Direction, EventLocator, EventOptions, EventSet, Root};
-pub use hybrid::{run_hybrid, HybridOptions, HybridRun, HybridSystem, ModeSwitch, Transition};
+pub use hybrid::{run_hybrid, run_hybrid_observed, HybridOptions, HybridRun, HybridSystem, ModeSwitch, Transition};
 pub use integrate::{integrate_at_times, integrate_dense, integrate_to, Trajectory};
 pub use linalg::DenseMatrix;
 pub use methods::registry;
+pub use monitor::{Extrema, Monitor, MonitorLocator, MonitorLog};
 pub use options::{Atol, Options};
 pub use problem::{MassMatrix, OdeProblem};
 pub use stats::Stats;

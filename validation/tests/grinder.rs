@@ -13,9 +13,11 @@
 //!   damped drive (`c1 = 5e4`: stick cycles, `c1 = 7e4`: plateau cycles).
 //! - The time tolerance of an event is that of the dense output it is located on.
 
-use stickslip_models::contact::ContactMode;
+use stickslip_models::contact::{cycle_summary, ContactMode};
 use stickslip_models::grinder::hybrid::GrinderHybrid;
 use stickslip_models::grinder::params::{ContactKind, Formulation, FrictionKind, GrinderParams, Phase};
+use stickslip_models::motion::{self, Class};
+use stickslip_models::observe::{self, Observed, RunObserver};
 use stickslip_models::{build_model, ModelError};
 use stickslip_solvers::{
     registry, run_hybrid, HybridOptions, HybridRun, ModeSwitch, OdeProblem, Options, Result as SolverResult,
@@ -447,4 +449,123 @@ fn hybrid_runs_need_dense_output() {
     let e = run_hybrid(&mut s, 0.1, &[], &HybridOptions::default()).unwrap_err();
     assert_eq!(e, SolverError::NoDenseOutput("no-dense-stub"));
     assert_eq!(s.stats().steps, 0, "refused before the first step");
+}
+
+/// A located run of the grinder with `p`: the driver's run and the observed record.
+fn observed(p: &GrinderParams, rtol: f64, atol: f64, samples: &[f64]) -> (HybridRun<ContactMode>, Observed) {
+    let sys = GrinderHybrid::new(p).unwrap();
+    let n = sys.dim();
+    let observer = RunObserver::new(&sys, &[], &[]).unwrap();
+    let opts = Options::new(rtol, atol).with_max_steps(2_000_000);
+    let mut s = registry::build("rodas5p", sys, 0.0, &vec![0.0; n], opts).unwrap();
+    let hopts = HybridOptions { sample_switches: false, ..HybridOptions::default() };
+    observe::run(&mut s, p.t_end, samples, &hopts, observer).unwrap()
+}
+
+/// The summary is located, not sampled: runs with no samples, 1001 and 100001
+/// samples (the CLI's default and a fine grid) give the same record and the same
+/// summary bit for bit (the steps do not depend on the sample times, and every
+/// figure is read from located switches and extrema). The located `v_max` bounds
+/// every sample of the fine grid in the cycle (up to the dense output's error,
+/// rtol-sized) and the finest grid's maximum approaches it (to the grid's
+/// resolution: `|a| dt^2 / 8` at a maximum, with `|a| <= 1 m/s^2` here).
+#[test]
+fn summary_is_independent_of_the_samples() {
+    let p = GrinderParams { t_end: 0.5, ..falling() };
+    let (_, none) = observed(&p, 1e-6, 1e-8, &[]);
+    let sum = cycle_summary(&none).unwrap();
+    for n in [1001, 100_001] {
+        let times = stickslip_solvers::integrate::sample_times(0.0, p.t_end, n);
+        let (run, obs) = observed(&p, 1e-6, 1e-8, &times);
+        assert_eq!(obs, none, "{n} samples");
+        assert_eq!(cycle_summary(&obs), Some(sum));
+        let (b, c) = (obs.t_end - 3.0 * sum.period, obs.t_end);
+        let sampled = v_max(&run, b, c);
+        let dt = p.t_end / (n - 1) as f64;
+        assert!(sampled <= sum.v_max + 1e-6 * sum.v_max, "{n}: sample {sampled} above the located {}", sum.v_max);
+        if n == 100_001 {
+            assert!(sum.v_max - sampled <= 1.0 * dt * dt / 8.0 + 1e-6 * sum.v_max, "{} vs {sampled}", sum.v_max);
+        }
+    }
+    // The smooth model reaches 2.817 mm/s (docs/model.md 1.10); the period and the
+    // mean velocity: the table advances as the carriage does, v_mean = v0.
+    assert!((sum.v_max - 2.817e-3).abs() < 5e-3 * sum.v_max, "v_max {}", sum.v_max);
+    assert!((sum.v_mean - p.v0).abs() < 1e-6 * p.v0, "v_mean {} vs v0 {}", sum.v_mean, p.v0);
+    assert_eq!(sum.v_min, 0.0, "the table sticks: v1 = 0.0 exactly");
+}
+
+/// Tolerance proportionality of the located v_max: within 10 rtol of the rtol
+/// 1e-11 run (expected value: that run), and the differences between successive
+/// tolerances shrink.
+#[test]
+fn located_v_max_converges_as_rtol_falls() {
+    let p = GrinderParams { t_end: 0.2, ..falling() };
+    let measure = |rtol: f64| cycle_summary(&observed(&p, rtol, rtol * 1e-6, &[]).1).unwrap().v_max;
+    let reference = measure(1e-11);
+    let rtols = [1e-5, 1e-6, 1e-7, 1e-8, 1e-9];
+    let vals: Vec<f64> = rtols.iter().map(|&r| measure(r)).collect();
+    for (k, (&rtol, &v)) in rtols.iter().zip(&vals).enumerate() {
+        eprintln!("rtol {rtol:e}: v_max {v:.15e} (error {:.2e})", v - reference);
+        assert!((v - reference).abs() < 10.0 * rtol * reference, "rtol {rtol:e}: {v} vs {reference}");
+        if k >= 1 {
+            assert!((v - reference).abs() < (vals[k - 1] - reference).abs(), "no convergence at rtol {rtol:e}");
+        }
+    }
+}
+
+/// The two cases the sampled summary got wrong: at v0 = 10 µm/s a slip lasts
+/// about 18 ms while the CLI's 1001 samples over 50 s are 50 ms apart, so no
+/// sample fell in a slip (v_max read 0.0); over 250 s no sample fell in the last
+/// cycle at all (null). Located, both have their cycle: v_max about 0.875 mm/s
+/// at 10 µm/s (the value a fine grid finds, checked here against 20 µs samples of
+/// the last cycle), and at 250 s the same cycle as over 0.5 s.
+#[test]
+fn summary_of_slow_and_long_runs() {
+    let p = GrinderParams { v0: 1e-5, t_end: 50.0, ..falling() };
+    let (_, obs) = observed(&p, 1e-6, 1e-8, &[0.0, p.t_end]);
+    let sum = cycle_summary(&obs).expect("a cycle at 10 um/s");
+    let c = obs.switches.iter().rev().find(|s| ContactMode::switch_kind(s.1, s.2) == "slip").unwrap().0;
+    let (run, _) = observed(&p, 1e-6, 1e-8, &grid(c - sum.period, c, 2e-5));
+    let sampled = v_max(&run, c - sum.period, c);
+    assert!(sum.v_max >= sampled && sum.v_max - sampled < 1e-3 * sum.v_max, "{} vs {sampled}", sum.v_max);
+    assert!((sum.v_max - 0.875e-3).abs() < 0.01e-3, "v_max {}", sum.v_max);
+    assert!((sum.v_mean - p.v0).abs() < 1e-6 * p.v0);
+
+    let short = cycle_summary(&observed(&GrinderParams { t_end: 0.5, ..falling() }, 1e-6, 1e-8, &[]).1).unwrap();
+    let long = cycle_summary(&observed(&GrinderParams { t_end: 250.0, ..falling() }, 1e-6, 1e-8, &[]).1).unwrap();
+    assert!((long.period - short.period).abs() < 1e-6 * short.period, "{long:?} vs {short:?}");
+    assert!((long.v_max - short.v_max).abs() < 1e-5 * short.v_max, "{long:?} vs {short:?}");
+}
+
+/// The classification of `critical-velocity` on located quantities, phase I with
+/// the falling law (closed-form threshold 1.594 mm/s, docs/results.md): stick–slip
+/// at 1 mm/s (stick fraction from the switches: that of the cycle, stick/period,
+/// to the window's partial cycles), steady sliding at 3 mm/s with the mean
+/// velocity v0 (the table follows the carriage) and an amplitude below 1% of v0.
+#[test]
+fn classification_of_stick_slip_and_steady_sliding() {
+    for (v0, expected) in [(1e-3, Class::StickSlip), (3e-3, Class::Steady)] {
+        let p = GrinderParams { v0, t_end: 0.6, ..falling() };
+        let window = 0.6 * p.t_end;
+        let sys = GrinderHybrid::new(&p).unwrap();
+        let observer = motion::observer(&sys, v0, window, p.t_end).unwrap();
+        let mut s = registry::build("rodas5p", sys, 0.0, &[0.0; 4], Options::new(1e-7, 1e-13)).unwrap();
+        let (_, obs) = observe::run(&mut s, p.t_end, &[], &HybridOptions::default(), observer).unwrap();
+        let c = motion::classify(&obs, v0, window).unwrap();
+        eprintln!("v0 {v0:e}: {c:?}");
+        assert_eq!(c.class, expected, "{c:?}");
+        assert!(c.exact_stick);
+        if expected == Class::StickSlip {
+            let sum = cycle_summary(&obs).unwrap();
+            let cycles = (p.t_end - window) / sum.period;
+            let fraction = sum.stick_time / sum.period;
+            assert!((c.stick_fraction - fraction).abs() <= fraction / cycles.floor(), "{c:?} vs {fraction}");
+            // The window's cycles repeat the last one to the tolerance (rtol 1e-7).
+            assert_eq!(c.v_min, 0.0);
+            assert!((c.v_max - sum.v_max).abs() < 1e-6 * sum.v_max, "{} vs {}", c.v_max, sum.v_max);
+        } else {
+            assert!((c.v_mean - v0).abs() < 1e-3 * v0 && c.amplitude < 0.01 * v0, "{c:?}");
+            assert_eq!(c.stick_fraction, 0.0);
+        }
+    }
 }

@@ -2,6 +2,8 @@
 //! form of the undamped Coulomb case (derived in docs/model.md, "Block on a belt").
 
 use stickslip_models::belt::{coulomb_cycle, Belt, BeltFriction};
+use stickslip_models::contact::cycle_summary;
+use stickslip_models::observe::{self, RunObserver};
 use stickslip_models::ContactMode as BeltMode;
 use stickslip_solvers::{registry, run_hybrid, HybridOptions, ModeSwitch, Options};
 
@@ -112,4 +114,36 @@ fn falling_belt_period_and_stick_time_converge() {
         assert!((per - p_ref).abs() < 1e-7 * p_ref && (st - s_ref).abs() < 1e-7 * p_ref, "{method}: {per} {st}");
     }
     eprintln!("falling belt: period {p_ref:.12} s, stick {s_ref:.12} s");
+}
+
+/// The located cycle summary of the undamped Coulomb belt against the closed form
+/// of docs/model.md ("Block on a belt"): the period is slip + stick and the stick
+/// time the stick duration; the block rides the belt while stuck, so `v_max = vdr`
+/// exactly (the projected stick states); the slip is a harmonic swing about `fk/k`
+/// of amplitude `A` at `ω = sqrt(k/m)`, so `v_min = -A ω` (a located extremum);
+/// the block is back at `x = fs/k` at every slip start, so the mean velocity is 0.
+/// To 1e-8 relative at rtol 1e-10 (as the event times above), with two methods.
+#[test]
+fn coulomb_belt_summary_matches_the_closed_form() {
+    let cycle = coulomb_cycle(M, K, VDR, FS, FK);
+    let v_min = -cycle.amplitude * (K / M).sqrt();
+    for method in ["rodas5p", "dopri5"] {
+        let belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: FS, fk: FK }).unwrap();
+        let observer = RunObserver::new(&belt, &[], &[]).unwrap();
+        let mut s = registry::build(method, belt, 0.0, &[0.0, VDR], Options::new(1e-10, 1e-13)).unwrap();
+        let (_, obs) = observe::run(&mut s, 4.0, &[], &HybridOptions::default(), observer).unwrap();
+        let sum = cycle_summary(&obs).unwrap_or_else(|| panic!("{method}: no cycle in {:?}", obs.switches));
+        let period = cycle.slip + cycle.stick;
+        assert!((sum.period - period).abs() < 1e-8 * period, "{method}: period {} vs {period}", sum.period);
+        assert!((sum.stick_time - cycle.stick).abs() < 1e-8 * period, "{method}: stick {}", sum.stick_time);
+        assert_eq!(sum.v_max, VDR, "{method}");
+        assert!((sum.v_min - v_min).abs() < 1e-8 * v_min.abs(), "{method}: v_min {} vs {v_min}", sum.v_min);
+        assert!(sum.v_mean.abs() < 1e-8 * VDR, "{method}: mean {}", sum.v_mean);
+        assert!((sum.amplitude - 0.5 * (VDR - v_min)).abs() < 1e-8 * VDR, "{method}: amplitude {}", sum.amplitude);
+        // Every minimum located in slip is the closed-form one.
+        for k in 0..obs.minima.len() {
+            let v = obs.minima.state(k)[1];
+            assert!((v - v_min).abs() < 1e-8 * v_min.abs(), "{method}: minimum {v} at {}", obs.minima.t[k]);
+        }
+    }
 }

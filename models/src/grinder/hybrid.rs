@@ -42,7 +42,8 @@
 //! on the plateau, whose `v1` column is dropped where the Jacobian is evaluated on
 //! its flat part).
 
-use crate::contact::ContactMode;
+use crate::contact::{ContactMode, Model, SlidingBody};
+use crate::energy::{EnergyAccount, Power};
 use crate::error::ModelError;
 use crate::grinder::friction::FrictionLaw;
 use crate::grinder::params::{ContactKind, FrictionKind, GrinderParams, Phase};
@@ -484,6 +485,31 @@ impl EventSet for GrinderHybrid {
 
     fn direction(&self, i: usize) -> Direction {
         self.guards[i].1
+    }
+}
+
+/// The grinder's account ([`GrinderHybrid::energy`], [`GrinderHybrid::power`]):
+/// the carriage puts in work through the drive spring and damper; the dampers,
+/// the slideway friction and the cutting element dissipate (the cutting force is
+/// odd in the relative speed, so it never puts energy in; the spindle drive that
+/// keeps the wheel at `v_s` is outside the model).
+impl EnergyAccount for GrinderHybrid {
+    fn stored(&self, t: f64, y: &[f64]) -> f64 {
+        self.energy(t, y)
+    }
+
+    fn power(&self, t: f64, y: &[f64]) -> Power {
+        let p = GrinderHybrid::power(self, t, y);
+        Power { input: p.input, dissipated: p.dissipation() }
+    }
+}
+
+impl Model for GrinderHybrid {
+    fn sliding_body(&self) -> Option<SlidingBody> {
+        Some(SlidingBody { position: 0, velocity: 1 })
+    }
+    fn energy_account(&self) -> Option<&dyn EnergyAccount> {
+        Some(self)
     }
 }
 
