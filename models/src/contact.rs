@@ -85,6 +85,9 @@ impl<P: OdeProblem> OdeProblem for Smooth<P> {
     fn algebraic_components(&self) -> Vec<bool> {
         self.0.algebraic_components()
     }
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        self.0.suppressed_algebraic_components()
+    }
 }
 
 impl<P> EventSet for Smooth<P> {

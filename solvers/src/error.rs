@@ -29,6 +29,17 @@ pub enum SolverError {
         /// The step size that was too small.
         h: f64,
     },
+    /// The local error test kept failing in one step (CVODE's `CV_ERR_FAILURE`): the
+    /// step was cut `failures` times, down to `h`, without meeting the tolerance.
+    #[error("error test failed {failures} times in one step at t = {t:e} (h = {h:e})")]
+    ErrorTestFailures {
+        /// Time reached.
+        t: f64,
+        /// The last step size tried.
+        h: f64,
+        /// Error-test failures in the step.
+        failures: usize,
+    },
     /// `max_steps` accepted-or-rejected steps were taken before reaching the end.
     #[error("too many steps ({max_steps}) at t = {t:e}")]
     TooManySteps {
@@ -87,6 +98,7 @@ impl SolverError {
     pub fn time_reached(&self) -> Option<f64> {
         match *self {
             Self::StepSizeUnderflow { t, .. }
+            | Self::ErrorTestFailures { t, .. }
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }

@@ -159,6 +159,30 @@ pub trait OdeProblem {
     fn algebraic_components(&self) -> Vec<bool> {
         self.mass().algebraic_components(self.dim())
     }
+
+    /// Algebraic components the problem declares to need no local-error control
+    /// (IDA's `IDASetSuppressAlg` with its `id` vector, DASSL's `info(16)`): `true`
+    /// marks a component that methods honouring the declaration leave out of their
+    /// error test and order selection, while it stays in the Newton convergence test
+    /// and is still determined by its constraint. The default excludes nothing.
+    ///
+    /// It belongs to the problem, not to the method options, because only the model
+    /// knows that a component is an auxiliary quantity whose own accuracy does not
+    /// matter and which may vary almost discontinuously with the differential state
+    /// (the grinder's scaled contact rate `z`); controlling it then forces the step
+    /// down to underflow without improving the differential components. Only
+    /// algebraic components (see [`OdeProblem::algebraic_components`]) may be
+    /// declared: suppressing a differential one would leave it uncontrolled.
+    ///
+    /// Honoured by `bdf` by default (its `BdfOptions::suppress_algebraic` can
+    /// override it). The one-step methods (Rosenbrock, `radau5`) keep every
+    /// component in their error test, as Hairer's RODAS and RADAU5 do: their
+    /// stiffly accurate stages give the index-1 algebraic components the full order
+    /// and an estimate that shrinks with the step, so controlling them costs steps
+    /// only where the algebraic solution itself is hard to follow.
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        vec![false; self.dim()]
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
@@ -183,6 +207,9 @@ impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
     fn algebraic_components(&self) -> Vec<bool> {
         (**self).algebraic_components()
     }
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        (**self).suppressed_algebraic_components()
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for &P {
@@ -206,5 +233,8 @@ impl<P: OdeProblem + ?Sized> OdeProblem for &P {
     }
     fn algebraic_components(&self) -> Vec<bool> {
         (**self).algebraic_components()
+    }
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        (**self).suppressed_algebraic_components()
     }
 }

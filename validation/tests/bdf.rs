@@ -373,3 +373,112 @@ fn jacobian_and_lu_are_reused_on_a_linear_problem() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------
+// (6) No silent wrong answer at loose tolerances; the paper's model at its defaults
+//     (issue 11).
+// ---------------------------------------------------------------------------------
+
+/// `bdf` through `registry::build` and `run_hybrid`, exactly as `paper-repro simulate`
+/// runs a catalog model (scalar atol, the model's default end time).
+fn simulate(name: &str, settings: &[(&str, &str)], rtol: f64, atol: f64) -> stickslip_solvers::Result<Vec<f64>> {
+    let settings: Vec<(String, String)> = settings.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    let inst = build_model(name, &settings).unwrap();
+    let mut s = registry::build("bdf", inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol)).unwrap();
+    run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default())?;
+    Ok(s.y().to_vec())
+}
+
+/// Largest `|y_i - ref_i| / (atol + rtol |ref_i|)`: the matrix criterion of issue 11
+/// asks for at most 100.
+fn tolerance_units(y: &[f64], reference: &[f64], rtol: f64, atol: f64) -> f64 {
+    y.iter().zip(reference).map(|(a, r)| (a - r).abs() / (atol + rtol * r.abs())).fold(0.0, f64::max)
+}
+
+/// ROBER to t = 1e11 with a scalar atol (the CLI's default 1e-8 and 1e-6), where
+/// `y1 ≈ 2e-8` at the end is controlled by atol alone. On the code before this test
+/// (main at f001dfd) every case returned `y1` of -2e6 to -5e7 with success: the
+/// corrector accepted iterates of a slowly converging Newton iteration (rates
+/// 0.7-0.8 with a stale Jacobian) whose remaining error was about the error
+/// tolerance; `y1` crossed zero near t = 5e10, and from negative `y1` the ODE's own
+/// flow blows up (`y1' ≈ -4.8e-4 y1²` on the slow manifold). Expected values: the
+/// published reference (models' ROBER reference, test-set.md); bound 100 tolerance
+/// units per component, the matrix criterion.
+#[test]
+fn rober_at_loose_tolerances_stays_on_the_reference() {
+    let cases = [
+        ("rober", 1e-3, 1e-8),
+        ("rober", 1e-8, 1e-8),
+        ("rober-dae", 1e-3, 1e-8),
+        ("rober-dae", 1e-7, 1e-8),
+        ("rober-dae", 1e-9, 1e-8),
+    ];
+    for (name, rtol, atol) in cases {
+        let reference = model(name).reference.unwrap().y;
+        let y = simulate(name, &[], rtol, atol).unwrap_or_else(|e| panic!("{name} rtol {rtol:e} atol {atol:e}: {e}"));
+        let units = tolerance_units(&y, &reference, rtol, atol);
+        println!("bdf {name} rtol {rtol:.0e} atol {atol:.0e}: y = {y:.4e?}, {units:.2} tolerance units");
+        assert!(units <= 100.0, "{name} rtol {rtol:e} atol {atol:e}: y = {y:?}, {units:.3e} tolerance units");
+    }
+}
+
+/// The grinder's phase II (cutting from t1 = 0.2 s) at the CLI's defaults and at the
+/// tolerances where it failed before: the model declares its algebraic `z` exempt
+/// from error control (`Phase2::suppressed_algebraic_components`) and bdf honours
+/// that by default. Before (main at f001dfd): step-size underflow at t ≈ 0.2175 s
+/// (falling law, rtol 1e-3 and 1e-6), Newton divergence (1e-4), underflow with the
+/// Stribeck law at 1e-6. Expected values: rodas5p at rtol 1e-11 (atol 1e-14) on the
+/// same model, an independent one-step method that keeps `z` in its error test; bound
+/// 100 tolerance units per component (the matrix criterion).
+#[test]
+fn grinder_phase2_at_the_cli_defaults() {
+    let reference = |sets: &[(&str, &str)]| {
+        let settings: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let inst = build_model("grinder", &settings).unwrap();
+        let mut s = registry::build("rodas5p", inst.problem, inst.t0, &inst.y0, Options::new(1e-11, 1e-14)).unwrap();
+        run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap();
+        s.y().to_vec()
+    };
+    let falling = [("phase", "2")];
+    let stribeck = [("phase", "2"), ("friction", "stribeck")];
+    let ref_falling = reference(&falling);
+    let ref_stribeck = reference(&stribeck);
+    let cases: [(&[(&str, &str)], &[f64], f64); 5] = [
+        (&falling, &ref_falling, 1e-6),
+        (&falling, &ref_falling, 1e-3),
+        (&falling, &ref_falling, 1e-4),
+        (&falling, &ref_falling, 1e-10),
+        (&stribeck, &ref_stribeck, 1e-6),
+    ];
+    for (sets, reference, rtol) in cases {
+        let y = simulate("grinder", sets, rtol, 1e-8).unwrap_or_else(|e| panic!("grinder {sets:?} rtol {rtol:e}: {e}"));
+        // z (index 7) is exempt from error control: compare the differential states.
+        let units = tolerance_units(&y[..7], &reference[..7], rtol, 1e-8);
+        println!("bdf grinder {sets:?} rtol {rtol:.0e}: {units:.2} tolerance units");
+        assert!(units <= 100.0, "grinder {sets:?} rtol {rtol:e}: y = {y:?} vs {reference:?}");
+    }
+}
+
+/// The explicit override keeps `z` in the error test (`suppress_algebraic:
+/// Some(false)`): then the error test keeps failing just after t1, and the failure is
+/// reported as what it is, with the time reached and the error-test failures counted,
+/// not as a bare step-size underflow.
+#[test]
+fn repeated_error_test_failures_are_named_as_such() {
+    let settings = vec![("phase".to_string(), "2".to_string())];
+    let inst = build_model("grinder", &settings).unwrap();
+    let bdf = BdfOptions { suppress_algebraic: Some(false), ..BdfOptions::default() };
+    let mut s = Bdf::with_options(inst.problem, inst.t0, &inst.y0, Options::new(1e-6, 1e-8), bdf).unwrap();
+    let e = run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap_err();
+    println!("bdf grinder phase 2, z controlled: {e}; {:?}", s.stats());
+    match e {
+        stickslip_solvers::SolverError::ErrorTestFailures { t, failures, .. } => {
+            // Cutting starts at t1 = 0.2 s; the failure was at 0.2175 s before.
+            assert!(t > 0.2 && t < 0.25, "t = {t}");
+            assert!(failures >= 1);
+        }
+        other => panic!("expected ErrorTestFailures, got {other:?}"),
+    }
+    assert!(s.stats().error_test_failures > 0);
+    assert_eq!(s.stats().rejected, s.stats().error_test_failures + s.stats().newton_failures);
+}

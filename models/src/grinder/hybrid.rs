@@ -469,6 +469,10 @@ impl OdeProblem for GrinderHybrid {
     fn algebraic_components(&self) -> Vec<bool> {
         self.body.problem().algebraic_components()
     }
+
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        self.body.problem().suppressed_algebraic_components()
+    }
 }
 
 impl EventSet for GrinderHybrid {

@@ -379,6 +379,20 @@ impl OdeProblem for Phase2 {
             Formulation::Regularized | Formulation::Rigid => MassMatrix::Identity,
         }
     }
+
+    /// `dae`: the scaled compression rate `z` needs no error control. It is an
+    /// auxiliary variable (every output is a differential state or the spring force
+    /// `k3 (x3 - x4)`), fixed by the work-point balance, and it changes almost
+    /// discontinuously when `vrel` crosses the cutting law's regularisation width,
+    /// where a BDF error test on it keeps failing down to step-size underflow
+    /// (docs/results.md). The other formulations have no algebraic component.
+    fn suppressed_algebraic_components(&self) -> Vec<bool> {
+        let mut s = vec![false; self.dim()];
+        if self.formulation == Formulation::Dae {
+            s[7] = true;
+        }
+        s
+    }
 }
 
 #[cfg(test)]
@@ -466,6 +480,14 @@ mod tests {
             [false, false, false, false, false, false, false, true]
         );
         assert!(problem(Formulation::Regularized).algebraic_components().iter().all(|a| !a));
+        // Only z is exempt from error control, and only where it exists.
+        assert_eq!(
+            problem(Formulation::Dae).suppressed_algebraic_components(),
+            [false, false, false, false, false, false, false, true]
+        );
+        for f in [Formulation::Regularized, Formulation::Rigid] {
+            assert!(problem(f).suppressed_algebraic_components().iter().all(|a| !a));
+        }
     }
 
     #[test]

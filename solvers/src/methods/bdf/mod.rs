@@ -54,8 +54,11 @@
 //! For index-1 DAEs the algebraic components converge with the order of the formula
 //! (Brenan, Campbell & Petzold, ch. 3), so the predictor–corrector estimate is valid for
 //! them and, as in DASSL and IDA by default, **they stay in the error test and in the
-//! order selection** with the same weights as the differential ones.
-//! [`BdfOptions::suppress_algebraic`] leaves them out (IDA's `IDASetSuppressAlg`).
+//! order selection** with the same weights as the differential ones, unless the problem
+//! declares them exempt ([`OdeProblem::suppressed_algebraic_components`], IDA's
+//! `IDASetSuppressAlg`, DASSL's `info(16)`): a declared component is left out of the
+//! error test and the order selection but stays in the Newton convergence test.
+//! [`BdfOptions::suppress_algebraic`] overrides the declaration either way.
 //! At a (re)start the derivative `y'_0` is made consistent: differential rows from
 //! `M y' = f`, algebraic rows (zero rows of `M`) from the differentiated constraint
 //! `J_i y' + ∂f_i/∂t = 0` (one Jacobian, one LU, one solve). For a diagonal mass matrix
@@ -124,13 +127,17 @@ pub struct BdfOptions {
     /// Run at `max_order` without order selection (reached by raising the order one
     /// per step from the start, or at once from [`Bdf::set_history`]).
     pub fixed_order: bool,
-    /// Leave the algebraic components out of the error test and order selection.
-    pub suppress_algebraic: bool,
+    /// Which algebraic components are left out of the error test and order
+    /// selection: `None` (the default) follows the problem's declaration
+    /// ([`OdeProblem::suppressed_algebraic_components`]), `Some(true)` leaves out
+    /// every algebraic component (IDA's `IDASetSuppressAlg` with the full `id`
+    /// vector), `Some(false)` keeps all of them in.
+    pub suppress_algebraic: Option<bool>,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
-        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: false }
+        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None }
     }
 }
 
@@ -238,10 +245,12 @@ pub struct Bdf<P> {
     steps_at_jac: usize,
     steps_at_lu: usize,
     weights: ErrorWeights,
-    /// Weights with the algebraic components zeroed (used when suppressing them).
+    /// Weights with the suppressed components zeroed (used when `suppress` is set).
     masked_weights: Vec<f64>,
-    /// Components that are algebraic according to the problem.
-    algebraic: Vec<bool>,
+    /// Components left out of the error test (refreshed at each start).
+    suppressed: Vec<bool>,
+    /// Whether any component is suppressed.
+    suppress: bool,
     /// Zero rows of the mass matrix (refreshed at each start).
     zero_rows: Vec<bool>,
     /// Accepted steps since the last (re)start.
@@ -273,7 +282,6 @@ impl<P: OdeProblem> Bdf<P> {
         let mut z = vec![0.0; cols * n];
         z[..n].copy_from_slice(y0);
         let weights = ErrorWeights::new(opts.rtol, opts.atol_vector(n));
-        let algebraic = problem.algebraic_components();
         let mut me = Self {
             problem,
             opts,
@@ -314,7 +322,8 @@ impl<P: OdeProblem> Bdf<P> {
             steps_at_lu: 0,
             weights,
             masked_weights: vec![0.0; n],
-            algebraic,
+            suppressed: vec![false; n],
+            suppress: false,
             zero_rows: vec![false; n],
             nst: 0,
             attempts: 0,
@@ -438,7 +447,8 @@ impl<P: OdeProblem> Bdf<P> {
         Ok(())
     }
 
-    /// Zero rows of the mass matrix and (when suppressing) the algebraic mask.
+    /// Zero rows of the mass matrix and the components left out of the error test
+    /// (only at (re)starts, after which the problem may have changed).
     fn refresh_structure(&mut self) {
         let n = self.n;
         match self.problem.mass() {
@@ -454,10 +464,19 @@ impl<P: OdeProblem> Bdf<P> {
                 }
             }
         }
-        if self.bdf.suppress_algebraic {
-            // Not per step: only at (re)starts, after which the problem may have changed.
-            self.algebraic = self.problem.algebraic_components();
-        }
+        self.suppressed = match self.bdf.suppress_algebraic {
+            Some(false) => vec![false; n],
+            Some(true) => self.problem.algebraic_components(),
+            None => {
+                // Only algebraic components may be exempted: a differential one
+                // left out would be integrated without any error control.
+                let alg = self.problem.algebraic_components();
+                let mut declared = self.problem.suppressed_algebraic_components();
+                declared.resize(n, false);
+                declared.iter().zip(&alg).map(|(&d, &a)| d && a).collect()
+            }
+        };
+        self.suppress = self.suppressed.iter().any(|&s| s);
     }
 
     /// Refreshes the weights from the state at the start of the step (and the masked
@@ -465,17 +484,17 @@ impl<P: OdeProblem> Bdf<P> {
     fn update_weights(&mut self) {
         let n = self.n;
         self.weights.update(&self.z_saved[..n], &self.z_saved[..n]);
-        if self.bdf.suppress_algebraic {
-            for ((m, &w), &alg) in self.masked_weights.iter_mut().zip(self.weights.weights()).zip(&self.algebraic) {
-                *m = if alg { 0.0 } else { w };
+        if self.suppress {
+            for ((m, &w), &off) in self.masked_weights.iter_mut().zip(self.weights.weights()).zip(&self.suppressed) {
+                *m = if off { 0.0 } else { w };
             }
         }
     }
 
-    /// WRMS norm used by the error test and order selection (algebraic components
-    /// masked out when asked for).
+    /// WRMS norm used by the error test and order selection (suppressed components
+    /// masked out).
     fn err_norm(&self, v: &[f64]) -> f64 {
-        if self.bdf.suppress_algebraic {
+        if self.suppress {
             wrms(v, &self.masked_weights)
         } else {
             self.weights.wrms(v)
@@ -684,9 +703,24 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         let mut newton_fails = 0usize;
         let mut err_fails = 0usize;
         let mut after_failure = false;
+        // Whether the last failed attempt failed the error test (not Newton).
+        let mut error_test_failed = false;
         loop {
-            let (h, hits_stop) =
-                next_step(self.t, self.h, self.opts.h_max, self.t_stop, self.attempts, self.opts.max_steps, fixed)?;
+            let (h, hits_stop) = match next_step(
+                self.t,
+                self.h,
+                self.opts.h_max,
+                self.t_stop,
+                self.attempts,
+                self.opts.max_steps,
+                fixed,
+            ) {
+                // Cut to underflow by the error test: say so, not just "underflow".
+                Err(SolverError::StepSizeUnderflow { t, h }) if error_test_failed => {
+                    return Err(SolverError::ErrorTestFailures { t, h, failures: err_fails });
+                }
+                r => r?,
+            };
             self.attempts += 1;
             if h != self.h {
                 self.rescale_to(h);
@@ -701,7 +735,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
             self.update_weights();
             match self.correct(t_new, after_failure) {
                 Ok(acnrm) => {
-                    let dsm = if self.bdf.suppress_algebraic { self.err_norm(&self.acor) } else { acnrm } * self.tq[2];
+                    let dsm = if self.suppress { self.err_norm(&self.acor) } else { acnrm } * self.tq[2];
                     if fixed || dsm <= 1.0 {
                         self.complete_step(t_new, h);
                         self.prepare_next(dsm);
@@ -713,6 +747,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.error_test_failures += 1;
                     err_fails += 1;
                     after_failure = true;
+                    error_test_failed = true;
                     self.z.copy_from_slice(&self.z_saved);
                     self.eta_max = 1.0;
                     if err_fails <= ERR_FAILS_BEFORE_ORDER_DROP {
@@ -740,6 +775,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.newton_failures += 1;
                     newton_fails += 1;
                     after_failure = true;
+                    error_test_failed = false;
                     if fixed || newton_fails >= MAX_NEWTON_FAILS {
                         let t = self.t;
                         return Err(match failure {

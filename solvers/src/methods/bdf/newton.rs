@@ -29,6 +29,30 @@ const FIXED_TOL: f64 = 1e-14;
 const PROJECTION_ITERS: usize = 4;
 const PROJECTION_TOL: f64 = 1e-3;
 
+/// The factor that turns the norm of the last update `δ_m` into an estimate of the
+/// distance from the iterate to the corrector's solution: `ρ/(1-ρ)` for a linearly
+/// converging iteration of rate `ρ` (the sum of the updates still to come), as in
+/// DASSL/IDA (Brenan, Campbell & Petzold 1996, §5.2.2) and RADAU5 (Hairer & Wanner
+/// II, IV.8). `measured`: `ρ` comes from this attempt's own updates; otherwise it is
+/// the rate carried from earlier steps, and `ρ ≥ 1` there means "not known" (a fresh
+/// factorisation), for which CVODE's factor 1 is taken.
+///
+/// CVODE's `min(1, ρ)` instead underestimates that distance by `1/(1-ρ)`: with a
+/// Jacobian gone stale, rates of 0.7–0.8 then pass the test with an iterate whose
+/// remaining error is several times the update and about the size of the whole
+/// error-test tolerance, which the error test (on the same unconverged correction)
+/// cannot see. On ROBER at rtol 1e-3 (atol 1e-8) that drove `y1` below zero at
+/// `t ≈ 5e10`, after which the true flow of the ODE blows up (`validation/tests/bdf.rs`).
+fn distance_factor(rate: f64, measured: bool) -> f64 {
+    if rate < 1.0 {
+        rate / (1.0 - rate)
+    } else if measured {
+        f64::INFINITY
+    } else {
+        1.0
+    }
+}
+
 /// Why the corrector failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Failure {
@@ -140,7 +164,7 @@ impl<P: OdeProblem> Bdf<P> {
                     || (m > 0 && del * self.conv_rate.min(1.0) <= 0.1 * FIXED_TOL)
                     || (m >= 2 && del <= 1e-11 && del >= 0.5 * del_prev)
             } else {
-                del * self.conv_rate.min(1.0) <= self.tq[4]
+                del * distance_factor(self.conv_rate, m > 0) <= self.tq[4]
             };
             if converged {
                 // After one iteration Δ = δ, whose norm is known.
