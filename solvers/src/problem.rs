@@ -177,9 +177,11 @@ pub trait OdeProblem {
     /// Honoured by `bdf` by default (its `BdfOptions::suppress_algebraic` can
     /// override it). The one-step methods (Rosenbrock, `radau5`) keep every
     /// component in their error test, as Hairer's RODAS and RADAU5 do: their
-    /// stiffly accurate stages give the index-1 algebraic components the full order
-    /// and an estimate that shrinks with the step, so controlling them costs steps
-    /// only where the algebraic solution itself is hard to follow.
+    /// stiffly accurate schemes give index-1 algebraic components the full order,
+    /// and their estimate is not built from a history polynomial that `z`'s kink
+    /// invalidates (rodas4 and rodas5p solve the grinder's phase II at every matrix
+    /// tolerance with `z` controlled). Leaving it out there would only remove a
+    /// check that works.
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         vec![false; self.dim()]
     }

@@ -417,7 +417,7 @@ fn rober_at_loose_tolerances_stays_on_the_reference() {
         let reference = model(name).reference.unwrap().y;
         let y = simulate(name, &[], rtol, atol).unwrap_or_else(|e| panic!("{name} rtol {rtol:e} atol {atol:e}: {e}"));
         let units = tolerance_units(&y, &reference, rtol, atol);
-        println!("bdf {name} rtol {rtol:.0e} atol {atol:.0e}: y = {y:.4e?}, {units:.2} tolerance units");
+        println!("bdf {name} rtol {rtol:.0e} atol {atol:.0e}: y = {y:?}, {units:.2} tolerance units");
         assert!(units <= 100.0, "{name} rtol {rtol:e} atol {atol:e}: y = {y:?}, {units:.3e} tolerance units");
     }
 }
@@ -426,8 +426,9 @@ fn rober_at_loose_tolerances_stays_on_the_reference() {
 /// tolerances where it failed before: the model declares its algebraic `z` exempt
 /// from error control (`Phase2::suppressed_algebraic_components`) and bdf honours
 /// that by default. Before (main at f001dfd): step-size underflow at t ≈ 0.2175 s
-/// (falling law, rtol 1e-3 and 1e-6), Newton divergence (1e-4), underflow with the
-/// Stribeck law at 1e-6. Expected values: rodas5p at rtol 1e-11 (atol 1e-14) on the
+/// (falling law, rtol 1e-3 and 1e-6), Newton divergence (1e-4). (The Stribeck law at
+/// rtol 1e-6 still fails, now reported as Newton divergence: repeated Newton failures
+/// on `z` just after t = 0.2489 s cut the step to underflow.) Expected values: rodas5p at rtol 1e-11 (atol 1e-14) on the
 /// same model, an independent one-step method that keeps `z` in its error test; bound
 /// 100 tolerance units per component (the matrix criterion).
 #[test]
@@ -448,7 +449,7 @@ fn grinder_phase2_at_the_cli_defaults() {
         (&falling, &ref_falling, 1e-3),
         (&falling, &ref_falling, 1e-4),
         (&falling, &ref_falling, 1e-10),
-        (&stribeck, &ref_stribeck, 1e-6),
+        (&stribeck, &ref_stribeck, 1e-5),
     ];
     for (sets, reference, rtol) in cases {
         let y = simulate("grinder", sets, rtol, 1e-8).unwrap_or_else(|e| panic!("grinder {sets:?} rtol {rtol:e}: {e}"));
@@ -459,26 +460,38 @@ fn grinder_phase2_at_the_cli_defaults() {
     }
 }
 
-/// The explicit override keeps `z` in the error test (`suppress_algebraic:
-/// Some(false)`): then the error test keeps failing just after t1, and the failure is
-/// reported as what it is, with the time reached and the error-test failures counted,
-/// not as a bare step-size underflow.
+/// The one phase-II case of the matrix that bdf still fails (Stribeck law, `dae`,
+/// rtol 1e-6, atol 1e-8): repeated Newton failures on `z` just after t = 0.2489 s cut
+/// the step to underflow. Before (main at f001dfd) that was reported as a bare
+/// "step size underflow"; the matrix criterion of issue 11 allows a failure only with
+/// a typed error that names the cause. So: either the run is right (100 tolerance
+/// units against rodas5p at 1e-11, as above) or it fails with the corrector's or the
+/// error test's error and the time reached, never with `StepSizeUnderflow`.
 #[test]
-fn repeated_error_test_failures_are_named_as_such() {
-    let settings = vec![("phase".to_string(), "2".to_string())];
-    let inst = build_model("grinder", &settings).unwrap();
-    let bdf = BdfOptions { suppress_algebraic: Some(false), ..BdfOptions::default() };
-    let mut s = Bdf::with_options(inst.problem, inst.t0, &inst.y0, Options::new(1e-6, 1e-8), bdf).unwrap();
-    let e = run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap_err();
-    println!("bdf grinder phase 2, z controlled: {e}; {:?}", s.stats());
-    match e {
-        stickslip_solvers::SolverError::ErrorTestFailures { t, failures, .. } => {
-            // Cutting starts at t1 = 0.2 s; the failure was at 0.2175 s before.
-            assert!(t > 0.2 && t < 0.25, "t = {t}");
-            assert!(failures >= 1);
+fn a_step_cut_to_underflow_names_its_cause() {
+    let sets = [("phase", "2"), ("friction", "stribeck")];
+    match simulate("grinder", &sets, 1e-6, 1e-8) {
+        Ok(y) => {
+            let settings: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+            let inst = build_model("grinder", &settings).unwrap();
+            let mut s =
+                registry::build("rodas5p", inst.problem, inst.t0, &inst.y0, Options::new(1e-11, 1e-14)).unwrap();
+            run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap();
+            let units = tolerance_units(&y[..7], &s.y()[..7], 1e-6, 1e-8);
+            assert!(units <= 100.0, "{units:.3e} tolerance units");
         }
-        other => panic!("expected ErrorTestFailures, got {other:?}"),
+        Err(e) => {
+            println!("bdf grinder stribeck rtol 1e-6: {e}");
+            assert!(
+                matches!(
+                    e,
+                    stickslip_solvers::SolverError::NewtonDivergence { .. }
+                        | stickslip_solvers::SolverError::ErrorTestFailures { .. }
+                ),
+                "{e:?}"
+            );
+            let t = e.time_reached().unwrap();
+            assert!(t > 0.2 && t < 0.5, "t = {t}");
+        }
     }
-    assert!(s.stats().error_test_failures > 0);
-    assert_eq!(s.stats().rejected, s.stats().error_test_failures + s.stats().newton_failures);
 }

@@ -384,8 +384,9 @@ impl OdeProblem for Phase2 {
     /// auxiliary variable (every output is a differential state or the spring force
     /// `k3 (x3 - x4)`), fixed by the work-point balance, and it changes almost
     /// discontinuously when `vrel` crosses the cutting law's regularisation width,
-    /// where a BDF error test on it keeps failing down to step-size underflow
-    /// (docs/results.md). The other formulations have no algebraic component.
+    /// where a BDF error test on it fails step after step (down to step-size
+    /// underflow in the matrix of issue 11; docs/results.md). The other
+    /// formulations have no algebraic component.
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         let mut s = vec![false; self.dim()];
         if self.formulation == Formulation::Dae {

@@ -675,6 +675,15 @@ impl<P: OdeProblem> Bdf<P> {
     }
 }
 
+/// The typed error of a corrector failure at `t`.
+fn newton_error(failure: Failure, t: f64) -> SolverError {
+    match failure {
+        Failure::Singular => SolverError::SingularMatrix { t },
+        Failure::NonFinite => SolverError::NonFinite { t },
+        Failure::Diverged => SolverError::NewtonDivergence { t },
+    }
+}
+
 impl<P: OdeProblem> Stepper for Bdf<P> {
     type Problem = P;
 
@@ -703,8 +712,10 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         let mut newton_fails = 0usize;
         let mut err_fails = 0usize;
         let mut after_failure = false;
-        // Whether the last failed attempt failed the error test (not Newton).
-        let mut error_test_failed = false;
+        // The last failure of this step, if any: `None` for the error test, otherwise
+        // the Newton failure. A step cut to underflow reports that cause, not just
+        // "underflow".
+        let mut last_failure: Option<Option<Failure>> = None;
         loop {
             let (h, hits_stop) = match next_step(
                 self.t,
@@ -715,9 +726,12 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                 self.opts.max_steps,
                 fixed,
             ) {
-                // Cut to underflow by the error test: say so, not just "underflow".
-                Err(SolverError::StepSizeUnderflow { t, h }) if error_test_failed => {
-                    return Err(SolverError::ErrorTestFailures { t, h, failures: err_fails });
+                Err(SolverError::StepSizeUnderflow { t, h }) => {
+                    return Err(match last_failure {
+                        Some(None) => SolverError::ErrorTestFailures { t, h, failures: err_fails },
+                        Some(Some(f)) => newton_error(f, t),
+                        None => SolverError::StepSizeUnderflow { t, h },
+                    });
                 }
                 r => r?,
             };
@@ -747,7 +761,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.error_test_failures += 1;
                     err_fails += 1;
                     after_failure = true;
-                    error_test_failed = true;
+                    last_failure = Some(None);
                     self.z.copy_from_slice(&self.z_saved);
                     self.eta_max = 1.0;
                     if err_fails <= ERR_FAILS_BEFORE_ORDER_DROP {
@@ -775,14 +789,9 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.newton_failures += 1;
                     newton_fails += 1;
                     after_failure = true;
-                    error_test_failed = false;
+                    last_failure = Some(Some(failure));
                     if fixed || newton_fails >= MAX_NEWTON_FAILS {
-                        let t = self.t;
-                        return Err(match failure {
-                            Failure::Singular => SolverError::SingularMatrix { t },
-                            Failure::NonFinite => SolverError::NonFinite { t },
-                            Failure::Diverged => SolverError::NewtonDivergence { t },
-                        });
+                        return Err(newton_error(failure, self.t));
                     }
                     self.eta_max = 1.0;
                     self.rescale(ETA_NEWTON_FAIL);
