@@ -137,9 +137,11 @@ fn run(name: &str, rtol: f64) -> (Vec<f64>, Vec<f64>, Stats) {
 
 /// Minimum scd required of `bdf` at rtol 1e-6, 1e-8, 1e-10.
 ///
-/// Measured at exactly these tolerances: ROBER 5.16, 7.00, 8.63; HIRES 4.74, 6.41, 8.21;
-/// VDPOL 4.70, 6.50, 8.37; OREGO 3.96, 6.99, 7.36. A single tolerance is one sample of a
-/// noisy quantity: over rtol = (0.7, 0.8, …, 1.6) × each value the scd ranges over
+/// Measured at exactly these tolerances: ROBER 5.38, 6.98, 8.62; HIRES 4.76, 6.77, 8.42;
+/// VDPOL 4.75, 6.63, 8.03; OREGO 3.93, 6.11, 7.51 (with CVODE's Newton test, before the
+/// `ρ/(1-ρ)` one: 5.16, 7.00, 8.63; 4.74, 6.41, 8.21; 4.70, 6.50, 8.37; 3.96, 6.99, 7.36).
+/// A single tolerance is one sample of a noisy quantity: with CVODE's Newton test, over
+/// rtol = (0.7, 0.8, …, 1.6) × each value the scd ranged over
 /// ROBER 4.96-5.86, 6.95-7.03, 8.59-8.69; HIRES 4.40-4.80, 6.26-6.92, 8.14-8.48;
 /// VDPOL 4.61-5.73, 6.33-6.64, 8.17-8.48; OREGO 3.74-5.17, 5.81-7.11, 7.25-8.37 (OREGO's
 /// error is a phase error of its relaxation spikes). The bounds are 0.3 below the
