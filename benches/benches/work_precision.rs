@@ -10,7 +10,7 @@
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
-use stickslip_benches::{atol_for, model_with, reference, run, scd, CASES};
+use stickslip_benches::{model_with, reference, run, scd, CASES};
 use stickslip_solvers::registry;
 
 const RTOLS: &[f64] = &[1e-4, 1e-6, 1e-8, 1e-10];
@@ -31,10 +31,9 @@ fn work_precision(c: &mut Criterion) {
                 continue;
             }
             for &rtol in RTOLS {
-                let atol = atol_for(case.model, rtol);
-                match run(model_with(case.model, case.settings), info.name, rtol, atol) {
+                match run(model_with(case.model, case.settings), info.name, rtol) {
                     Ok((y, st)) => {
-                        let digits = scd(&y, &yref).map_or_else(|| "n/a".to_string(), |(_, d)| format!("{d:.2}"));
+                        let digits = format!("{:.2}", scd(&y, &yref));
                         eprintln!(
                             "{:<19} {:<17} rtol {rtol:.0e}: scd {digits} ({source}), {} steps ({} rejected), \
                              {} rhs, {} jac, {} lu",
@@ -49,7 +48,7 @@ fn work_precision(c: &mut Criterion) {
                 group.bench_function(BenchmarkId::new(info.name, format!("rtol={rtol:.0e}")), |b| {
                     b.iter_batched(
                         || model_with(case.model, case.settings),
-                        |inst| black_box(run(inst, info.name, rtol, atol)),
+                        |inst| black_box(run(inst, info.name, rtol)),
                         BatchSize::SmallInput,
                     );
                 });

@@ -12,8 +12,8 @@
 //!
 //! This library holds the small helpers the benchmarks share.
 
-use stickslip_models::{build_model, ModelInstance};
-use stickslip_solvers::{registry, run_hybrid, HybridOptions, Options, SolverError, Stats, Stepper};
+use stickslip_models::{build_model, run_model, ModelInstance, RunError};
+use stickslip_solvers::{registry, Stats};
 
 pub use stickslip_models::accuracy::scd;
 
@@ -21,18 +21,6 @@ pub use stickslip_models::accuracy::scd;
 #[must_use]
 pub fn methods_of_family(family: &str) -> Vec<&'static str> {
     registry::methods().filter(|m| m.family == family).map(|m| m.name).collect()
-}
-
-/// The absolute tolerance used with `rtol` on `model`: `rtol * 1e-4`, and
-/// `rtol * 1e-10` for ROBER, whose y2 is of order 1e-5 and whose y1, y3 fall to
-/// 1e-8 and below near the end.
-#[must_use]
-pub fn atol_for(model: &str, rtol: f64) -> f64 {
-    if model.starts_with("rober") {
-        rtol * 1e-10
-    } else {
-        rtol * 1e-4
-    }
 }
 
 /// A benchmark problem: a catalog model with settings, and a short label.
@@ -85,16 +73,16 @@ pub fn model(name: &str) -> ModelInstance {
 }
 
 /// Integrates a freshly built model with `method` from its `t0` to its default
-/// `t_end` through the hybrid driver (which handles every catalog model),
-/// returning the final state and the work counters.
+/// `t_end` at `rtol` with the model's own atol rule, through the one run path of
+/// the CLI and the validation suite ([`run_model`]); returns the final state and
+/// the work counters.
 ///
 /// # Errors
-/// The solver's error.
-pub fn run(inst: ModelInstance, method: &str, rtol: f64, atol: f64) -> Result<(Vec<f64>, Stats), SolverError> {
-    let t_end = inst.t_end;
-    let mut s = registry::build(method, inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol))?;
-    run_hybrid(&mut s, t_end, &[], &HybridOptions::default())?;
-    Ok((s.y().to_vec(), *s.stats()))
+/// The run's error.
+pub fn run(inst: ModelInstance, method: &str, rtol: f64) -> Result<(Vec<f64>, Stats), RunError> {
+    let opts = inst.default_options(rtol);
+    let r = run_model(inst, method, opts, &[], false)?;
+    Ok((r.final_state, r.stats))
 }
 
 /// The reference final state of a case: the published one where the model has it,
@@ -102,13 +90,12 @@ pub fn run(inst: ModelInstance, method: &str, rtol: f64, atol: f64) -> Result<(V
 ///
 /// # Errors
 /// The reference run's failure.
-pub fn reference(case: &Case) -> Result<(Vec<f64>, &'static str), SolverError> {
+pub fn reference(case: &Case) -> Result<(Vec<f64>, &'static str), RunError> {
     let inst = model_with(case.model, case.settings);
     if let Some(r) = &inst.reference {
         return Ok((r.y.clone(), "published"));
     }
-    let atol = atol_for(case.model, 1e-12);
-    run(inst, "rodas5p", 1e-12, atol).map(|(y, _)| (y, "rodas5p at rtol 1e-12"))
+    run(inst, "rodas5p", 1e-12).map(|(y, _)| (y, "rodas5p at rtol 1e-12"))
 }
 
 #[cfg(test)]

@@ -338,6 +338,10 @@ pub fn specs() -> Vec<ParamSpec> {
     ]
 }
 
+/// Default absolute tolerance of the belt as a multiple of rtol: displacements of
+/// order 1e-2 m and velocities of order 5e-2 m/s at the defaults.
+pub const BELT_ATOL_SCALE: f64 = 1e-2;
+
 /// Builds the belt from `--set` settings; the block starts at rest at the spring's
 /// rest position (so it slips first).
 ///
@@ -367,5 +371,6 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: None,
         sliding_velocity: Some(1),
+        atol_scale: vec![BELT_ATOL_SCALE; 2],
     })
 }

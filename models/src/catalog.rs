@@ -4,6 +4,7 @@ use crate::contact::DynModel;
 use crate::error::ModelError;
 use crate::params::{ParamSet, ParamSpec, ParamValue};
 use crate::testset;
+use stickslip_solvers::{Atol, Options};
 
 /// A model ready to integrate: the problem, its initial value and interval, and
 /// the record of every parameter value used.
@@ -28,6 +29,29 @@ pub struct ModelInstance {
     /// For stick–slip models, the state component of the sliding body's velocity
     /// (summarised per cycle); `None` for models without friction contact.
     pub sliding_velocity: Option<usize>,
+    /// The model's default absolute tolerance per component, as a multiple of
+    /// rtol: `atol_i = rtol * atol_scale[i]` ([`ModelInstance::default_atol`]).
+    /// The one rule every consumer uses (the CLI when `--atol` is not given, the
+    /// studies, the benches and the validation suite).
+    pub atol_scale: Vec<f64>,
+}
+
+impl ModelInstance {
+    /// The model's default absolute tolerance at `rtol`: a scalar when every
+    /// component has the same scale, one value per component otherwise.
+    #[must_use]
+    pub fn default_atol(&self, rtol: f64) -> Atol {
+        match self.atol_scale.split_first() {
+            Some((&first, rest)) if rest.iter().all(|&s| s == first) => Atol::Scalar(rtol * first),
+            _ => Atol::Vector(self.atol_scale.iter().map(|s| rtol * s).collect()),
+        }
+    }
+
+    /// Options at `rtol` with the model's default absolute tolerance.
+    #[must_use]
+    pub fn default_options(&self, rtol: f64) -> Options {
+        Options { rtol, atol: self.default_atol(rtol), ..Options::default() }
+    }
 }
 
 /// A reference solution value and where it comes from.

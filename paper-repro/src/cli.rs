@@ -7,8 +7,6 @@ use std::path::PathBuf;
 
 /// Default relative tolerance of `simulate`.
 pub const DEFAULT_RTOL: &str = "1e-6";
-/// Default absolute tolerance of `simulate`.
-pub const DEFAULT_ATOL: &str = "1e-8";
 /// Default number of dense-output samples written by `simulate --csv`.
 pub const DEFAULT_SAMPLES: i64 = 1001;
 
@@ -60,9 +58,10 @@ pub struct SimulateArgs {
     /// Relative tolerance (> 0).
     #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true)]
     pub rtol: f64,
-    /// Absolute tolerance (>= 0).
-    #[arg(long, value_name = "A", default_value = DEFAULT_ATOL, allow_hyphen_values = true)]
-    pub atol: f64,
+    /// Absolute tolerance (>= 0; default: the model's rule, atol = rtol times a
+    /// per-component scale listed by `paper-repro list`).
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub atol: Option<f64>,
     /// End time in s (default: the model's own end time).
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     pub t_end: Option<f64>,
@@ -78,6 +77,21 @@ pub struct SimulateArgs {
     /// Limit on attempted steps (extra to the contract; exceeding it is a solver failure, exit 1).
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub max_steps: Option<i64>,
+    /// Solver options.
+    #[command(flatten)]
+    pub solver: SolverArgs,
+}
+
+/// Solver options shared by every command that integrates (extra to the contract).
+#[derive(Debug, Clone, Default, Args)]
+pub struct SolverArgs {
+    /// Largest step in s (default: unlimited).
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    pub h_max: Option<f64>,
+    /// Solver option `key=value` (see `paper-repro list` for the keys: h0, h_max,
+    /// max_steps, bdf.max_order, ...); may be repeated, applied in order.
+    #[arg(long = "solver", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub solver: Vec<String>,
 }
 
 /// `paper-repro figures`.
@@ -95,9 +109,13 @@ pub struct FiguresArgs {
     /// Relative tolerance (> 0; extra to the contract).
     #[arg(long, value_name = "R", default_value = "1e-8", allow_hyphen_values = true)]
     pub rtol: f64,
-    /// Absolute tolerance (>= 0, SI; extra to the contract).
-    #[arg(long, value_name = "A", default_value = "1e-11", allow_hyphen_values = true)]
-    pub atol: f64,
+    /// Absolute tolerance (>= 0, SI; default: the grinder's rule, rtol * 1e-3; extra
+    /// to the contract).
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub atol: Option<f64>,
+    /// Solver options.
+    #[command(flatten)]
+    pub solver: SolverArgs,
     /// Leave wall times out of manifest.json (null), so that every output file is
     /// byte-for-byte reproducible (extra to the contract).
     #[arg(long)]
@@ -126,6 +144,9 @@ pub struct WorkPrecisionArgs {
     /// Timed measurements per point, whose median is reported (>= 3; extra to the contract).
     #[arg(long, value_name = "N", default_value_t = 3, allow_hyphen_values = true)]
     pub repeats: i64,
+    /// Solver options (applied to every method of the study and to its reference run).
+    #[command(flatten)]
+    pub solver: SolverArgs,
 }
 
 /// `paper-repro critical-velocity`.
@@ -147,9 +168,13 @@ pub struct CriticalVelocityArgs {
     /// Relative tolerance (> 0; extra to the contract).
     #[arg(long, value_name = "R", default_value = "1e-7", allow_hyphen_values = true)]
     pub rtol: f64,
-    /// Absolute tolerance (>= 0, SI; extra to the contract).
-    #[arg(long, value_name = "A", default_value = "1e-10", allow_hyphen_values = true)]
-    pub atol: f64,
+    /// Absolute tolerance (>= 0, SI; default: the grinder's rule, rtol * 1e-3; extra
+    /// to the contract).
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub atol: Option<f64>,
+    /// Solver options.
+    #[command(flatten)]
+    pub solver: SolverArgs,
     /// Leave wall times out of manifest.json (null), for byte-reproducible output
     /// (extra to the contract).
     #[arg(long)]

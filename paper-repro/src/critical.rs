@@ -19,11 +19,13 @@
 //! stable at every `v0`; see docs/results.md.)
 
 use crate::cli::CriticalVelocityArgs;
+use crate::cli::SolverArgs;
 use crate::exit::{bad, CliError};
+use crate::output::AtolOut;
 use crate::output::{fmt_num, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
-use crate::runner::{self, command_line, Grid, RunOut};
-use crate::settings::{check_atol, check_rtol, parse_settings, parse_sweep, Sweep};
+use crate::runner::{self, command_line, Grid};
+use crate::settings::{parse_settings, parse_sweep, solver_options, Sweep};
 use crate::staging::Staging;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -33,8 +35,9 @@ use std::time::Instant;
 use stickslip_models::grinder::cutting::{CuttingLaw, Ramp};
 use stickslip_models::grinder::friction::FrictionLaw;
 use stickslip_models::grinder::params::GrinderParams;
+use stickslip_models::run::method_for;
+use stickslip_models::ModelRun;
 use stickslip_models::{ContactMode, ParamSet};
-use stickslip_solvers::Options;
 
 /// Default sweep (m/s): 0.1 to 4 mm/s in steps of 0.1 mm/s.
 pub const DEFAULT_SWEEP: &str = "1e-4:4e-3:40";
@@ -179,16 +182,19 @@ fn params_of(settings: &[(String, String)]) -> Result<GrinderParams, CliError> {
     Ok(stickslip_models::grinder::params_from_set(&mut set)?)
 }
 
-fn run_job(job: &Job, method: &str, opts: &Options) -> Point {
+fn run_job(job: &Job, method: &str, rtol: f64, atol: Option<f64>, solver: &SolverArgs) -> Point {
     let p = &job.params;
     let window_start = job.window_start;
     let r = if job.phase == 2 { Ramp { t1: p.t1 }.value(window_start) } else { 0.0 };
     let dt = MAX_DT.min(p.t_end * WINDOW / 2000.0);
-    let res = runner::run("grinder", &job.settings, method, opts.clone(), Grid::Spacing(dt), false);
-    let result = res.map_err(|e| e.line()).map(|run: RunOut| {
+    let res = stickslip_models::build_model("grinder", &job.settings).map_err(CliError::from).and_then(|inst| {
+        let opts = solver_options(rtol, atol, solver, &inst)?;
+        runner::run(inst, method, opts, Grid::Spacing(dt), false)
+    });
+    let result = res.map_err(|e| e.line()).map(|run: ModelRun| {
         let iv = run.sliding_velocity.unwrap_or(1);
         let v = run.component(iv);
-        let c = classify(&run.samples.t, &v, &run.modes, p.v0, window_start);
+        let c = classify(&run.samples.t, &v, &run.sample_modes, p.v0, window_start);
         let events = run.switches.iter().filter(|s| s.t >= window_start && s.to == ContactMode::Stick).count();
         (c, events, run.stats.steps, run.stats.rejected)
     });
@@ -277,7 +283,7 @@ struct Manifest<'a> {
     crate_version: &'static str,
     method: &'static str,
     rtol: f64,
-    atol: f64,
+    atol: AtolOut,
     sweep_m_s: [f64; 2],
     sweep_n: usize,
     protocol: Protocol,
@@ -473,8 +479,6 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
         }
     }
     let sweep: Sweep = parse_sweep("--v0", args.v0.as_deref().unwrap_or(DEFAULT_SWEEP))?;
-    let rtol = check_rtol(args.rtol)?;
-    let atol = check_atol(args.atol)?;
     let method = args.method.as_deref().unwrap_or(DEFAULT_METHOD);
     let info = stickslip_solvers::registry::method_info(method).map_err(CliError::Setup)?;
     let number = |key: &str| -> Result<Option<f64>, CliError> {
@@ -508,18 +512,21 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
         }
     }
     // Bad keys, values and methods are refused before the output directory is touched.
+    let mut first_opts = None;
     for j in [&jobs[0], &jobs[jobs.len() - 1]] {
         let inst = stickslip_models::build_model("grinder", &j.settings)?;
         let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
-        runner::check_method_for(info.name, "grinder", is_dae)?;
+        method_for(info.name, "grinder", is_dae)?;
+        first_opts.get_or_insert(solver_options(args.rtol, args.atol, &args.solver, &inst)?);
     }
+    let first_opts = first_opts.expect("the sweep has at least two jobs");
+    let (rtol, atol) = (first_opts.rtol, AtolOut::from(&first_opts.atol));
     let mut staging = Staging::new(&args.out)?;
-    let opts = Options::new(rtol, atol);
     let pb = progress(jobs.len());
     let points: Vec<Point> = jobs
         .par_iter()
         .map(|j| {
-            let p = run_job(j, info.name, &opts);
+            let p = run_job(j, info.name, args.rtol, args.atol, &args.solver);
             pb.inc(1);
             p
         })

@@ -9,17 +9,19 @@
 
 use crate::cli::FiguresArgs;
 use crate::exit::{bad, CliError};
-use crate::output::{fmt_num, Parameters, StatsOut};
+use crate::output::{fmt_num, AtolOut, Parameters, StatsOut};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
-use crate::runner::{self, command_line, Grid, RunOut};
-use crate::settings::{check_atol, check_rtol, parse_settings};
+use crate::runner::{self, command_line, Grid};
+use crate::settings::{parse_settings, solver_options};
 use crate::staging::Staging;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use stickslip_models::contact::cycle_summary;
+use stickslip_models::run::method_for;
 use stickslip_models::ContactMode;
-use stickslip_solvers::{registry, Options};
+use stickslip_models::ModelRun;
+use stickslip_solvers::registry;
 
 /// Method used unless `--method` says otherwise.
 pub const DEFAULT_METHOD: &str = "rodas5p";
@@ -100,7 +102,7 @@ struct Manifest<'a> {
     method_family: &'static str,
     method_order: usize,
     rtol: f64,
-    atol: f64,
+    atol: AtolOut,
     sample_dt_s: f64,
     sample_switches: bool,
     f0: Option<f64>,
@@ -121,13 +123,13 @@ fn mm(x: f64) -> f64 {
 }
 
 /// The rows `t, x1, v1, mode` of a run (mm, mm/s).
-fn samples_mm(run: &RunOut) -> Result<Vec<(f64, f64, f64, ContactMode)>, CliError> {
+fn samples_mm(run: &ModelRun) -> Result<Vec<(f64, f64, f64, ContactMode)>, CliError> {
     let ix = run.index_of("x1").ok_or_else(|| bad("grinder model has no state x1"))?;
     let iv = run.index_of("v1").ok_or_else(|| bad("grinder model has no state v1"))?;
     Ok((0..run.samples.len())
         .map(|k| {
             let y = run.samples.state(k);
-            (run.samples.t[k], mm(y[ix]), mm(y[iv]), run.modes[k])
+            (run.samples.t[k], mm(y[ix]), mm(y[iv]), run.sample_modes[k])
         })
         .collect())
 }
@@ -165,7 +167,7 @@ struct Captions {
 }
 
 impl Captions {
-    fn new(run: &RunOut, method: &str, rtol: f64) -> Self {
+    fn new(run: &ModelRun, method: &str, rtol: f64) -> Self {
         let f0 = run.number("f0").unwrap_or(f64::NAN);
         let v0 = run.number("v0").unwrap_or(f64::NAN);
         let fr = run
@@ -280,8 +282,6 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     if user.iter().any(|(k, _)| k == "phase") {
         return Err(bad("--set phase=...: figures runs both phases itself (phase 1 for Figs. 5/7, 2 for 6/8)"));
     }
-    let rtol = check_rtol(args.rtol)?;
-    let atol = check_atol(args.atol)?;
     let method = args.method.as_deref().unwrap_or(DEFAULT_METHOD);
     let info = registry::method_info(method).map_err(CliError::Setup)?;
     // Build both instances first so that bad keys, values and methods are refused
@@ -293,24 +293,30 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     };
     let s1 = settings("1", PHASE1_T_END);
     let s2 = settings("2", PHASE2_T_END);
+    let mut runs = Vec::with_capacity(2);
     for s in [&s1, &s2] {
         let inst = stickslip_models::build_model("grinder", s)?;
         let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
-        runner::check_method_for(info.name, "grinder (phase 2, formulation=dae)", is_dae)?;
+        method_for(info.name, "grinder (phase 2, formulation=dae)", is_dae)?;
+        let opts = solver_options(args.rtol, args.atol, &args.solver, &inst)?;
+        runs.push((inst, opts));
     }
+    let (rtol, atol) = (runs[0].1.rtol, AtolOut::from(&runs[0].1.atol));
     let mut staging = Staging::new(&args.out)?;
 
-    let opts = Options::new(rtol, atol);
     let t_int = Instant::now();
-    let r1 = runner::run("grinder", &s1, info.name, opts.clone(), Grid::Spacing(SAMPLE_DT), true)?;
-    let r2 = runner::run("grinder", &s2, info.name, opts, Grid::Spacing(SAMPLE_DT), true)?;
+    let mut done = Vec::with_capacity(2);
+    for (inst, opts) in runs {
+        done.push(runner::run(inst, info.name, opts, Grid::Spacing(SAMPLE_DT), true)?);
+    }
+    let (r1, r2) = (&done[0], &done[1]);
     let integration_s = t_int.elapsed().as_secs_f64();
 
-    let d1 = samples_mm(&r1)?;
-    let d2 = samples_mm(&r2)?;
+    let d1 = samples_mm(r1)?;
+    let d2 = samples_mm(r2)?;
     let t1 = r2.number("t1");
-    let cap1 = Captions::new(&r1, info.name, rtol).common;
-    let cap2 = format!("{}, t1 = {} s", Captions::new(&r2, info.name, rtol).common, short(t1.unwrap_or(f64::NAN)));
+    let cap1 = Captions::new(r1, info.name, rtol).common;
+    let cap2 = format!("{}, t1 = {} s", Captions::new(r2, info.name, rtol).common, short(t1.unwrap_or(f64::NAN)));
     let v0_1 = mm(r1.number("v0").unwrap_or(f64::NAN));
     let v0_2 = mm(r2.number("v0").unwrap_or(f64::NAN));
     let figs: Vec<(FigData, Chart)> = vec![
@@ -383,7 +389,7 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
         f0: r1.number("f0"),
         v0: r1.number("v0"),
         t1,
-        runs: vec![make_run(1, ["fig5", "fig7"], &r1, timing), make_run(2, ["fig6", "fig8"], &r2, timing)],
+        runs: vec![make_run(1, ["fig5", "fig7"], r1, timing), make_run(2, ["fig6", "fig8"], r2, timing)],
         files,
         timing: timing.then(|| Timing { total_s: start.elapsed().as_secs_f64(), integration_s, plotting_s, writing_s }),
         notes: NOTES,
@@ -403,7 +409,7 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a RunOut, timing: bool) -> RunManifest<'a> {
+fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a ModelRun, timing: bool) -> RunManifest<'a> {
     let iv = r.sliding_velocity.unwrap_or(1);
     let v = r.component(iv);
     let cyc = cycle_summary(&r.switches, &r.samples.t, &v, r.t_end);
@@ -415,7 +421,7 @@ fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a RunOut, timing: bo
         samples: r.samples.len(),
         parameters: Parameters(&r.parameters),
         state_names: &r.state_names,
-        stats: StatsOut::from(&r.stats),
+        stats: StatsOut::new(&r.stats, r.event_evals),
         events: EventsOut { stick: r.count_kind("stick"), slip: r.count_kind("slip"), total: r.switches.len() },
         first_slip_s: r.switches.iter().find(|s| ContactMode::switch_kind(s.from, s.to) == "slip").map(|s| s.t),
         last_cycle: cyc.map(|c| CycleOut { period_s: c.period, stick_time_s: c.stick_time, v_max_m_s: c.v_max }),

@@ -4,7 +4,8 @@ use crate::cli::ListArgs;
 use crate::exit::CliError;
 use crate::output::{fmt_num, print_json};
 use serde::Serialize;
-use stickslip_models::{model_names, model_params, ParamSpec, ParamValue};
+use stickslip_models::{build_model, model_names, model_params, ParamSpec, ParamValue};
+use stickslip_solvers::options::SOLVER_KEYS;
 use stickslip_solvers::registry;
 
 #[derive(Debug, Serialize)]
@@ -12,6 +13,14 @@ struct ModelOut {
     name: &'static str,
     summary: &'static str,
     parameters: Vec<ParamSpec>,
+    /// Default absolute tolerance per component as a multiple of rtol.
+    atol_scale: Vec<f64>,
+}
+
+#[derive(Debug, Serialize)]
+struct SolverKeyOut {
+    key: &'static str,
+    doc: &'static str,
 }
 
 #[derive(Debug, Serialize)]
@@ -28,12 +37,16 @@ struct MethodOut {
 struct Listing {
     models: Vec<ModelOut>,
     methods: Vec<MethodOut>,
+    solver_options: Vec<SolverKeyOut>,
 }
 
 fn listing() -> Result<Listing, CliError> {
     let models = model_names()
         .into_iter()
-        .map(|(name, summary)| Ok(ModelOut { name, summary, parameters: model_params(name)? }))
+        .map(|(name, summary)| {
+            let atol_scale = build_model(name, &[])?.atol_scale;
+            Ok(ModelOut { name, summary, parameters: model_params(name)?, atol_scale })
+        })
         .collect::<Result<Vec<_>, CliError>>()?;
     let methods = registry::methods()
         .map(|m| MethodOut {
@@ -45,7 +58,8 @@ fn listing() -> Result<Listing, CliError> {
             summary: m.summary,
         })
         .collect();
-    Ok(Listing { models, methods })
+    let solver_options = SOLVER_KEYS.iter().map(|&(key, doc)| SolverKeyOut { key, doc }).collect();
+    Ok(Listing { models, methods, solver_options })
 }
 
 fn value(v: &ParamValue) -> String {
@@ -91,5 +105,12 @@ pub fn run(args: &ListArgs) -> Result<(), CliError> {
             m.summary
         );
     }
+    println!();
+    println!("solver options (--solver KEY=VALUE, with simulate, figures, work-precision, critical-velocity):");
+    let kw = l.solver_options.iter().map(|o| o.key.len()).max().unwrap_or(0);
+    for o in &l.solver_options {
+        println!("  {:<kw$}  {}", o.key, o.doc);
+    }
+    println!("default atol: rtol times the model's per-component scale (`list --json`: atol_scale); --atol overrides");
     Ok(())
 }

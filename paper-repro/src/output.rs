@@ -7,7 +7,7 @@ use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 use std::path::Path;
 use stickslip_models::ParamValue;
-use stickslip_solvers::{Stats, Trajectory};
+use stickslip_solvers::{Atol, Stats, Trajectory};
 
 /// The `simulate --json` object. Field order is the contract's, with extras
 /// (`t0`, `reference_*`, `method_info`) beside them.
@@ -19,8 +19,9 @@ pub struct SimulateReport<'a> {
     pub method: &'a str,
     /// Relative tolerance used.
     pub rtol: f64,
-    /// Absolute tolerance used.
-    pub atol: f64,
+    /// Absolute tolerance used: a number, or one per component where the model's
+    /// default rule gives different values (ROBER).
+    pub atol: AtolOut,
     /// Initial time (extra).
     pub t0: f64,
     /// End time integrated to.
@@ -67,6 +68,35 @@ impl Serialize for Parameters<'_> {
     }
 }
 
+/// An absolute tolerance as written in outputs: a number, or a list with one
+/// value per component.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum AtolOut {
+    /// The same value for every component.
+    Scalar(f64),
+    /// One value per component.
+    Vector(Vec<f64>),
+}
+
+impl From<&Atol> for AtolOut {
+    fn from(a: &Atol) -> Self {
+        match a {
+            Atol::Scalar(x) => Self::Scalar(*x),
+            Atol::Vector(v) => Self::Vector(v.clone()),
+        }
+    }
+}
+
+impl std::fmt::Display for AtolOut {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Scalar(x) => f.write_str(&fmt_num(*x)),
+            Self::Vector(v) => write!(f, "({})", v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ")),
+        }
+    }
+}
+
 /// The counters of [`Stats`], contract fields first.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct StatsOut {
@@ -84,12 +114,18 @@ pub struct StatsOut {
     pub linear_solves: usize,
     /// Newton iterations (extra).
     pub newton_iters: usize,
-    /// Newton failures (extra).
+    /// Newton failures (extra; CVODE's ncfn).
     pub newton_failures: usize,
+    /// Error-test failures (extra; CVODE's netf).
+    pub error_test_failures: usize,
+    /// Evaluations of the event (guard) functions (extra; CVODE's nge).
+    pub event_evals: usize,
 }
 
-impl From<&Stats> for StatsOut {
-    fn from(s: &Stats) -> Self {
+impl StatsOut {
+    /// The method's counters and the driver's count of event-function evaluations.
+    #[must_use]
+    pub fn new(s: &Stats, event_evals: usize) -> Self {
         Self {
             steps: s.steps,
             rejected: s.rejected,
@@ -99,6 +135,8 @@ impl From<&Stats> for StatsOut {
             linear_solves: s.linear_solves,
             newton_iters: s.newton_iters,
             newton_failures: s.newton_failures,
+            error_test_failures: s.error_test_failures,
+            event_evals,
         }
     }
 }

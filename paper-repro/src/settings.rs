@@ -2,50 +2,61 @@
 //! end time, sample counts and `FROM:TO:N` ranges. Models check their own
 //! parameter values; this module checks the syntax and the solver settings.
 
+use crate::cli::SolverArgs;
 use crate::exit::{bad, CliError};
 use crate::output::fmt_num;
+use stickslip_models::ModelInstance;
+use stickslip_solvers::{Atol, Options};
 
 /// Splits each `key=value` at its first `=`; keys are trimmed and must not be empty.
 ///
 /// # Errors
 /// [`CliError::BadValue`] for a setting without `=` or with an empty key.
 pub fn parse_settings(raw: &[String]) -> Result<Vec<(String, String)>, CliError> {
+    parse_key_values("--set", raw)
+}
+
+/// `key=value` pairs of the option `flag`, split at the first `=`, both sides trimmed.
+fn parse_key_values(flag: &str, raw: &[String]) -> Result<Vec<(String, String)>, CliError> {
     raw.iter()
         .map(|s| {
             let (k, v) = s
                 .split_once('=')
-                .ok_or_else(|| bad(format!("malformed --set '{s}': expected key=value (for example f0=1200)")))?;
+                .ok_or_else(|| bad(format!("malformed {flag} '{s}': expected key=value (for example f0=1200)")))?;
             let k = k.trim();
             if k.is_empty() {
-                return Err(bad(format!("malformed --set '{s}': the key before '=' is empty")));
+                return Err(bad(format!("malformed {flag} '{s}': the key before '=' is empty")));
             }
             Ok((k.to_string(), v.trim().to_string()))
         })
         .collect()
 }
 
-/// Relative tolerance: finite and > 0.
+/// The solver options of a run of `inst`: `rtol`, the given scalar `atol` or else
+/// the model's own rule ([`ModelInstance::default_atol`]), then `--h-max` and every
+/// `--solver key=value` in order (parsed by [`Options::set`], the library's one
+/// parser), checked by [`Options::validate`] (the one place tolerances are checked).
 ///
 /// # Errors
-/// [`CliError::BadValue`].
-pub fn check_rtol(rtol: f64) -> Result<f64, CliError> {
-    if rtol.is_finite() && rtol > 0.0 {
-        Ok(rtol)
-    } else {
-        Err(bad(format!("--rtol must be finite and > 0, got {}", fmt_num(rtol))))
+/// [`CliError::BadValue`] for a malformed setting, an unknown key or an invalid value.
+pub fn solver_options(
+    rtol: f64,
+    atol: Option<f64>,
+    solver: &SolverArgs,
+    inst: &ModelInstance,
+) -> Result<Options, CliError> {
+    let mut opts = inst.default_options(rtol);
+    if let Some(a) = atol {
+        opts.atol = Atol::Scalar(a);
     }
-}
-
-/// Absolute tolerance: finite and >= 0.
-///
-/// # Errors
-/// [`CliError::BadValue`].
-pub fn check_atol(atol: f64) -> Result<f64, CliError> {
-    if atol.is_finite() && atol >= 0.0 {
-        Ok(atol)
-    } else {
-        Err(bad(format!("--atol must be finite and >= 0, got {}", fmt_num(atol))))
+    if let Some(h) = solver.h_max {
+        opts.h_max = h;
     }
+    for (k, v) in parse_key_values("--solver", &solver.solver)? {
+        opts.set(&k, &v).map_err(|e| bad(format!("--solver {k}={v}: {e}")))?;
+    }
+    opts.validate(inst.y0.len()).map_err(|e| bad(e.to_string()))?;
+    Ok(opts)
 }
 
 /// End time: finite, > 0 and after the model's initial time `t0`.
@@ -137,12 +148,6 @@ mod tests {
 
     #[test]
     fn ranges() {
-        assert!(check_rtol(0.0).is_err());
-        assert!(check_rtol(-1.0).is_err());
-        assert!(check_rtol(f64::NAN).is_err());
-        assert!(check_rtol(1e-6).is_ok());
-        assert!(check_atol(0.0).is_ok());
-        assert!(check_atol(-1e-9).is_err());
         assert!(check_t_end(0.0, 0.0).is_err());
         assert!(check_t_end(-5.0, -10.0).is_err());
         assert!(check_t_end(1.0, 2.0).is_err());

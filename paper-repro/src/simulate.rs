@@ -2,20 +2,18 @@
 
 use crate::cli::SimulateArgs;
 use crate::exit::{bad, CliError};
-use crate::output::{fmt_num, print_json, write_csv, EventOut, Parameters, SimulateReport, StatsOut, SummaryOut};
-use crate::settings::{check_atol, check_max_steps, check_rtol, check_samples, check_t_end, parse_settings};
+use crate::output::{
+    fmt_num, print_json, write_csv, AtolOut, EventOut, Parameters, SimulateReport, StatsOut, SummaryOut,
+};
+use crate::runner::{self, Grid};
+use crate::settings::{check_max_steps, check_samples, check_t_end, parse_settings, solver_options};
 use std::path::Path;
-use std::time::Instant;
 use stickslip_models::contact::cycle_summary;
 use stickslip_models::{build_model, model_params, ContactMode, ParamValue};
-use stickslip_solvers::integrate::sample_times;
-use stickslip_solvers::{registry, run_hybrid, HybridOptions, Options, SolverError, Stepper, Trajectory};
+use stickslip_solvers::registry;
 
-/// The model parameter that `--t-end` sets, where a model has it.
+/// The model parameter that `--t-end` sets (every catalog model has it).
 const T_END_KEY: &str = "t_end";
-
-/// Significant correct digits against a reference (shared with the studies).
-pub use stickslip_models::accuracy::scd;
 
 /// Runs `simulate`.
 ///
@@ -23,75 +21,43 @@ pub use stickslip_models::accuracy::scd;
 /// Bad input (exit 2) or a failed integration or output (exit 1).
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let mut settings = parse_settings(&args.set)?;
-    let rtol = check_rtol(args.rtol)?;
-    let atol = check_atol(args.atol)?;
     let samples = check_samples(args.samples)?;
-    let mut opts = Options::new(rtol, atol);
-    if let Some(n) = args.max_steps {
-        opts = opts.with_max_steps(check_max_steps(n)?);
-    }
     if let Some(t) = args.t_end {
         check_t_end(t, f64::NEG_INFINITY)?;
-        // Models with a `t_end` parameter get `--t-end` as that parameter, so the
-        // recorded parameters and the reference (valid only at the published end
-        // time) stay consistent with the run.
-        if model_params(&args.model)?.iter().any(|p| p.key == T_END_KEY) {
-            settings.push((T_END_KEY.to_string(), fmt_num(t)));
+        // `--t-end` is the model's `t_end` parameter, so the recorded parameters
+        // and the reference (valid only at the published end time) stay
+        // consistent with the run.
+        if !model_params(&args.model)?.iter().any(|p| p.key == T_END_KEY) {
+            return Err(bad(format!("model '{}' has no end time to set", args.model)));
         }
+        settings.push((T_END_KEY.to_string(), fmt_num(t)));
     }
     let inst = build_model(&args.model, &settings)?;
-    let info = registry::method_info(&args.method).map_err(CliError::Setup)?;
-    let t_end = check_t_end(args.t_end.unwrap_or(inst.t_end), inst.t0)?;
-    if !info.dae && inst.problem.algebraic_components().iter().any(|&a| a) {
-        return Err(bad(format!(
-            "method '{}' cannot solve '{}': it is a DAE (singular mass matrix) and the method is not DAE capable",
-            info.name, inst.name
-        )));
+    check_t_end(inst.t_end, inst.t0)?;
+    let mut opts = solver_options(args.rtol, args.atol, &args.solver, &inst)?;
+    if let Some(n) = args.max_steps {
+        opts.max_steps = check_max_steps(n)?;
     }
     if let Some(path) = &args.csv {
         check_writable(path)?;
     }
+    let run = runner::run(inst, &args.method, opts, Grid::Count(samples), false)?;
 
-    let model_name = inst.name;
-    let (t0, y0) = (inst.t0, inst.y0);
-    let state_names = inst.state_names;
-    let sliding_velocity = inst.sliding_velocity;
-    let parameters = inst.parameters;
-    // A reference holds for the model's default end time only.
-    let reference = inst.reference.filter(|_| t_end == inst.t_end);
-
-    let start = Instant::now();
-    let mut stepper = registry::build(info.name, inst.problem, t0, &y0, opts).map_err(CliError::Setup)?;
-    let fail = |e: SolverError, t_reached: f64| CliError::Solver {
-        model: model_name.to_string(),
-        method: info.name.to_string(),
-        source: Box::new(e),
-        t_reached,
-    };
-    // Every model is a hybrid system (smooth ones have no guards), so one driver runs
-    // them all; samples on the output grid come from the dense output.
-    let grid = sample_times(t0, t_end, samples);
-    let hopts = HybridOptions { sample_switches: false, ..HybridOptions::default() };
-    let run = run_hybrid(&mut stepper, t_end, &grid, &hopts).map_err(|e| fail(e, stepper.t()))?;
-    let traj: Option<Trajectory> = args.csv.is_some().then(|| run.samples.clone());
-    let wall_s = start.elapsed().as_secs_f64();
-
-    if let (Some(path), Some(traj)) = (&args.csv, &traj) {
-        write_csv(path, &state_names, traj)?;
+    if let Some(path) = &args.csv {
+        write_csv(path, &run.state_names, &run.samples)?;
     }
-    let final_state = stepper.y();
-    let accuracy = reference.as_ref().and_then(|r| scd(final_state, &r.y));
+    let accuracy = run.accuracy();
     let report = SimulateReport {
-        model: model_name,
-        method: info.name,
-        rtol,
-        atol,
-        t0,
-        t_end,
-        parameters: Parameters(&parameters),
-        state_names: &state_names,
-        final_state,
-        stats: StatsOut::from(stepper.stats()),
+        model: run.model,
+        method: run.method.name,
+        rtol: run.options.rtol,
+        atol: AtolOut::from(&run.options.atol),
+        t0: run.t0,
+        t_end: run.t_end,
+        parameters: Parameters(&run.parameters),
+        state_names: &run.state_names,
+        final_state: &run.final_state,
+        stats: StatsOut::new(&run.stats, run.event_evals),
         events: run
             .switches
             .iter()
@@ -102,9 +68,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                 to: sw.to.name().to_string(),
             })
             .collect(),
-        summary: sliding_velocity.map(|iv| {
-            let v: Vec<f64> = (0..run.samples.len()).map(|i| run.samples.state(i)[iv]).collect();
-            let sum = cycle_summary(&run.switches, &run.samples.t, &v, t_end);
+        summary: run.sliding_velocity.map(|iv| {
+            let v = run.component(iv);
+            let sum = cycle_summary(&run.switches, &run.samples.t, &v, run.t_end);
             SummaryOut {
                 period: sum.map(|c| c.period),
                 stick_time: sum.map(|c| c.stick_time),
@@ -113,13 +79,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }),
         reference_scd: accuracy.map(|(_, s)| s).filter(|s| s.is_finite()),
         reference_max_rel_error: accuracy.map(|(e, _)| e),
-        reference_source: reference.as_ref().map(|r| r.source),
-        wall_s,
+        reference_source: run.reference.as_ref().map(|r| r.source),
+        wall_s: run.wall_s,
     };
     if args.json {
         print_json(&report)
     } else {
-        print_human(&report, info, args.csv.as_deref().zip(traj.as_ref().map(Trajectory::len)));
+        print_human(&report, run.method, args.csv.as_deref().map(|p| (p, run.samples.len())));
         Ok(())
     }
 }
@@ -146,7 +112,7 @@ fn print_human(r: &SimulateReport<'_>, info: &registry::MethodInfo, csv: Option<
         info.order,
         info.dense_order,
         fmt_num(r.rtol),
-        fmt_num(r.atol)
+        r.atol
     );
     let params: Vec<String> = r
         .parameters

@@ -22,16 +22,15 @@
 
 use crate::cli::WorkPrecisionArgs;
 use crate::exit::{bad, CliError};
-use crate::output::{fmt_num, Parameters};
+use crate::output::{fmt_num, AtolOut, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style};
-use crate::runner::{self, command_line, Grid, RunOut};
-use crate::settings::{check_rtol, parse_settings};
-use crate::simulate::scd;
+use crate::runner::{self, command_line, Grid};
+use crate::settings::{parse_settings, solver_options};
 use crate::staging::Staging;
 use serde::Serialize;
-use std::time::Instant;
-use stickslip_models::build_model;
-use stickslip_solvers::{registry, Options};
+use stickslip_models::accuracy::max_relative_error;
+use stickslip_models::{build_model, ModelInstance, ModelRun};
+use stickslip_solvers::registry;
 
 /// Default tolerances. They start at 1e-2 so that the 4-scd target of the
 /// matched-accuracy table is bracketed for the methods that over-deliver at
@@ -45,32 +44,13 @@ pub const REF_RTOL: f64 = 1e-12;
 pub const GRID: usize = 2001;
 /// A timed measurement lasts at least this long (s).
 pub const MIN_MEASUREMENT: f64 = 0.05;
-/// Step limit per run (explicit methods on stiff problems give up there).
-pub const MAX_STEPS: usize = 500_000;
-
-/// `atol = rtol * atol_scale(model)`: a typical magnitude of the solution's
-/// smallest relevant components.
-#[must_use]
-pub fn atol_scale(model: &str) -> f64 {
-    match model {
-        // y2 of ROBER is ~1e-13 at t = 1e11; the scd counts it.
-        "rober" | "rober-dae" => 1e-8,
-        // The test set's own choice for HIRES.
-        "hires" => 1e-4,
-        // Positions ~1e-4 m, velocities ~1e-3 m/s (as `figures`: 1e-11 at rtol 1e-8).
-        "grinder" => 1e-3,
-        // x ~ 1e-2 m, v ~ 5e-2 m/s.
-        "belt" => 1e-2,
-        _ => 1.0,
-    }
-}
 
 #[derive(Debug, Clone, Serialize)]
 struct Row {
     model: &'static str,
     method: &'static str,
     rtol: f64,
-    atol: f64,
+    atol: AtolOut,
     error: f64,
     scd: f64,
     wall_s: f64,
@@ -116,9 +96,9 @@ enum Measure {
     /// Published final-state reference.
     Published(Vec<f64>, &'static str),
     /// Trajectory of components `idx` against a computed reference on the grid.
-    Trajectory { idx: Vec<usize>, reference: RunOut },
+    Trajectory { idx: Vec<usize>, reference: ModelRun },
     /// Final state against a computed reference.
-    Final(RunOut),
+    Final(ModelRun),
 }
 
 impl Measure {
@@ -151,10 +131,10 @@ impl Measure {
         }
     }
 
-    fn error(&self, run: &RunOut) -> f64 {
+    fn error(&self, run: &ModelRun) -> f64 {
         match self {
-            Measure::Published(y, _) => scd(&run.final_state, y).map_or(f64::NAN, |(e, _)| e),
-            Measure::Final(r) => scd(&run.final_state, &r.final_state).map_or(f64::NAN, |(e, _)| e),
+            Measure::Published(y, _) => max_relative_error(&run.final_state, y),
+            Measure::Final(r) => max_relative_error(&run.final_state, &r.final_state),
             Measure::Trajectory { idx, reference } => {
                 if run.samples.t != reference.samples.t {
                     return f64::NAN;
@@ -359,6 +339,14 @@ fn matched_table(model: &str, rows: &[Matched], methods: &[&'static str]) -> Str
     s
 }
 
+/// The `atol` column: the number, or the per-component values joined by `;`.
+fn atol_field(a: &AtolOut) -> String {
+    match a {
+        AtolOut::Scalar(x) => fmt_num(*x),
+        AtolOut::Vector(v) => v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(";"),
+    }
+}
+
 fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let e = |e: csv::Error| bad(format!("cannot format work_precision.csv: {e}"));
@@ -382,7 +370,7 @@ fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
             r.model.to_string(),
             r.method.to_string(),
             fmt_num(r.rtol),
-            fmt_num(r.atol),
+            atol_field(&r.atol),
             fmt_num(r.error),
             fmt_num(r.scd),
             fmt_num(r.wall_s),
@@ -395,6 +383,14 @@ fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
         .map_err(e)?;
     }
     w.into_inner().map_err(|e| bad(format!("cannot format work_precision.csv: {e}")))
+}
+
+/// The model's default atol rule in words (`atol = rtol * s`, or per component).
+fn atol_rule(scale: &[f64]) -> String {
+    match scale.split_first() {
+        Some((&first, rest)) if rest.iter().all(|&s| s == first) => format!("atol = rtol * {}", fmt_num(first)),
+        _ => format!("atol_i = rtol * ({})", scale.iter().map(|s| fmt_num(*s)).collect::<Vec<_>>().join(", ")),
+    }
 }
 
 /// Runs `work-precision`.
@@ -410,9 +406,12 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         .filter(|&n| n >= 3)
         .ok_or_else(|| bad(format!("--repeats must be at least 3, got {}", args.repeats)))?;
     let mut rtols = if args.rtols.is_empty() { DEFAULT_RTOLS.to_vec() } else { args.rtols.clone() };
+    // Every tolerance (and every --solver setting) is checked before any output.
+    let options_at = |rtol: f64, inst: &ModelInstance| solver_options(rtol, None, &args.solver, inst);
     for &r in &rtols {
-        check_rtol(r)?;
+        options_at(r, &inst)?;
     }
+    options_at(REF_RTOL, &inst)?;
     rtols.sort_by(|a, b| b.total_cmp(a));
     rtols.dedup();
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
@@ -444,7 +443,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let names = inst.state_names.clone();
     let t_end = inst.t_end;
     let parameters = inst.parameters.clone();
-    let scale = atol_scale(model);
+    let atol_rule = atol_rule(&inst.atol_scale);
     let mut staging = Staging::new(&args.out)?;
     for s in &skipped {
         eprintln!("note: skipping {}: {}", s.method, s.reason);
@@ -456,8 +455,9 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         (Some(r), _) => Measure::Published(r.y.clone(), r.source),
         (None, sv) => {
             let grid = if sv.is_some() { Grid::Count(GRID) } else { Grid::Count(2) };
-            let ropts = Options::new(REF_RTOL, REF_RTOL * scale);
-            let reference = runner::run(model, &settings, REF_METHOD, ropts, grid, false)?;
+            let rinst = build_model(model, &settings)?;
+            let ropts = options_at(REF_RTOL, &rinst)?;
+            let reference = runner::run(rinst, REF_METHOD, ropts, grid, false)?;
             match sv {
                 Some(iv) => {
                     let idx = if iv > 0 { vec![iv - 1, iv] } else { vec![iv] };
@@ -469,7 +469,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     };
     let reference_stats = match &measure {
         Measure::Trajectory { reference, .. } | Measure::Final(reference) => {
-            Some(crate::output::StatsOut::from(&reference.stats))
+            Some(crate::output::StatsOut::new(&reference.stats, reference.event_evals))
         }
         Measure::Published(..) => None,
     };
@@ -479,10 +479,14 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let mut failures = Vec::new();
     for &m in &methods {
         for &rtol in &rtols {
-            let atol = rtol * scale;
-            let opts = Options::new(rtol, atol).with_max_steps(MAX_STEPS);
-            let once = |o: Options| runner::run(model, &settings, m, o, measure.grid(), false);
-            let first = match once(opts.clone()) {
+            // One run: the model built afresh (not timed), then the stepper built
+            // and integrated (timed, as `ModelRun::wall_s`).
+            let once = || -> Result<ModelRun, CliError> {
+                let inst = build_model(model, &settings)?;
+                let opts = options_at(rtol, &inst)?;
+                runner::run(inst, m, opts, measure.grid(), false)
+            };
+            let first = match once() {
                 Ok(r) => r,
                 Err(e) => {
                     let line = e.line();
@@ -495,18 +499,18 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
             let k = ((MIN_MEASUREMENT / first.wall_s.max(1e-9)).ceil() as usize).clamp(1, 100_000);
             let mut per_run = Vec::with_capacity(repeats);
             for _ in 0..repeats {
-                let t = Instant::now();
+                let mut total = 0.0;
                 for _ in 0..k {
-                    once(opts.clone())?;
+                    total += once()?.wall_s;
                 }
-                per_run.push(t.elapsed().as_secs_f64() / k as f64);
+                per_run.push(total / k as f64);
             }
             let s = first.stats;
             rows.push(Row {
                 model,
                 method: m,
                 rtol,
-                atol,
+                atol: AtolOut::from(&first.options.atol),
                 error,
                 scd: -error.log10(),
                 wall_s: median(per_run),
@@ -522,9 +526,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     }
     let given = if args.set.is_empty() { String::new() } else { format!("{}; ", args.set.join(", ")) };
     let caption = format!(
-        "{given}t_end = {}, atol = rtol * {}; reference: {}; median of {repeats} timed measurements",
+        "{given}t_end = {}, {atol_rule}; reference: {}; median of {repeats} timed measurements",
         fmt_num(t_end),
-        fmt_num(scale),
         if matches!(measure, Measure::Published(..)) { "published" } else { "rodas5p at rtol 1e-12" }
     );
     let y_label = match &measure {
@@ -552,10 +555,10 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         error_measure,
         reference,
         reference_stats,
-        atol_rule: format!("atol = rtol * {}", fmt_num(scale)),
+        atol_rule,
         timing_rule: format!(
             "wall_s = median over {repeats} measurements of (time of k runs) / k, k chosen so that a measurement \
-             takes > {MIN_MEASUREMENT} s; a run = building the stepper and integrating; step limit {MAX_STEPS}"
+             takes > {MIN_MEASUREMENT} s; a run = building the stepper and integrating (the model build is not timed)"
         ),
         methods: methods.clone(),
         rtols: rtols.clone(),
@@ -614,7 +617,7 @@ mod tests {
             model: "m",
             method,
             rtol: 1e-6,
-            atol: 1e-6,
+            atol: AtolOut::Scalar(1e-6),
             error: 10f64.powf(-scd),
             scd,
             wall_s,

@@ -1,6 +1,7 @@
 //! Tolerances and limits, validated once when a solver is built.
 
 use crate::error::{Result, SolverError};
+use crate::methods::bdf::BdfOptions;
 
 /// Absolute tolerance: one value for all components or one per component.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,6 +35,10 @@ pub struct Options {
     /// Take every step with this size and never reject on the error estimate
     /// (for convergence-order studies). The last step is shortened to hit a stop time.
     pub fixed_step: Option<f64>,
+    /// Options of the `bdf` method (ignored by the others). Method options travel
+    /// inside `Options` so that one value configures any method built by
+    /// [`crate::registry::build`], from the library, the CLI and the benches alike.
+    pub bdf: BdfOptions,
 }
 
 impl Default for Options {
@@ -45,6 +50,7 @@ impl Default for Options {
             h_max: f64::INFINITY,
             max_steps: 500_000,
             fixed_step: None,
+            bdf: BdfOptions::default(),
         }
     }
 }
@@ -91,6 +97,63 @@ impl Options {
         self
     }
 
+    /// Options of the `bdf` method.
+    #[must_use]
+    pub fn with_bdf(mut self, bdf: BdfOptions) -> Self {
+        self.bdf = bdf;
+        self
+    }
+
+    /// Sets one option from its text form `key = value`, the one parser behind the
+    /// CLI's `--solver KEY=VALUE` (see [`SOLVER_KEYS`] for the keys). Values are
+    /// trimmed; the result is checked by [`Options::validate`] when a solver is built.
+    ///
+    /// ```
+    /// use stickslip_solvers::Options;
+    /// let mut o = Options::default();
+    /// o.set("h_max", "1e-3").unwrap();
+    /// o.set("bdf.max_order", "3").unwrap();
+    /// assert_eq!((o.h_max, o.bdf.max_order), (1e-3, 3));
+    /// assert!(o.set("h_mx", "1").is_err());
+    /// assert!(o.set("max_steps", "-1").is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] for an unknown key or a value that does not parse.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
+        let (key, value) = (key.trim(), value.trim());
+        let number = || -> Result<f64> {
+            value.parse::<f64>().map_err(|_| SolverError::InvalidOption(format!("{key}: '{value}' is not a number")))
+        };
+        let count = || -> Result<usize> {
+            value
+                .parse::<usize>()
+                .map_err(|_| SolverError::InvalidOption(format!("{key}: '{value}' is not a whole number >= 0")))
+        };
+        let flag = || -> Result<bool> {
+            match value {
+                "true" | "on" | "yes" | "1" => Ok(true),
+                "false" | "off" | "no" | "0" => Ok(false),
+                _ => Err(SolverError::InvalidOption(format!("{key}: '{value}' is not one of true, false"))),
+            }
+        };
+        match key {
+            "h0" => self.h0 = Some(number()?),
+            "h_max" => self.h_max = number()?,
+            "max_steps" => self.max_steps = count()?,
+            "bdf.max_order" => self.bdf.max_order = count()?,
+            "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = flag()?,
+            _ => {
+                let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
+                return Err(SolverError::InvalidOption(format!(
+                    "unknown solver option '{key}' (known: {})",
+                    known.join(", ")
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks every value for a problem of dimension `n`.
     ///
     /// # Errors
@@ -131,7 +194,7 @@ impl Options {
         if self.max_steps == 0 {
             return bad("max_steps must be at least 1".into());
         }
-        Ok(())
+        self.bdf.validate()
     }
 
     /// The absolute tolerance of every component.
@@ -143,6 +206,15 @@ impl Options {
         }
     }
 }
+
+/// The keys of [`Options::set`], each with one line on what it sets.
+pub const SOLVER_KEYS: &[(&str, &str)] = &[
+    ("h0", "initial step (s); default: automatic (Hairer-Wanner's HINIT)"),
+    ("h_max", "largest step (s); default: unlimited"),
+    ("max_steps", "limit on attempted steps per integration; default 500000"),
+    ("bdf.max_order", "bdf: highest order, 1..5; default 5"),
+    ("bdf.suppress_algebraic", "bdf: leave algebraic components out of the error test (true/false)"),
+];
 
 /// Checks an integration interval: finite, and `t_end` strictly after `t0`.
 ///

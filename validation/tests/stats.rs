@@ -76,6 +76,7 @@ fn predicted(n_steps: usize, s: usize, extra_rhs_per_step: usize) -> Stats {
         linear_solves: n_steps * s,
         newton_iters: 0,
         newton_failures: 0,
+        error_test_failures: 0,
     }
 }
 

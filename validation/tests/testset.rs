@@ -2,15 +2,17 @@
 //! ROBER, HIRES, VDPOL and OREGO against published or independently computed
 //! references, ROBER's DAE form against its ODE form, and tolerance proportionality.
 //!
-//! Tolerances: atol = rtol · 1e-4 for HIRES, VDPOL and OREGO (the usual choice for
-//! scd tables, reference/test-set.md). ROBER ends with y1 ≈ 2e-8 and y2 ≈ 8e-14, and
-//! scd asks for relative accuracy in every component, so its atol is a vector
-//! `rtol · (1e-10, 1e-20, 1e-4)`: each entry is rtol times a scale far below that
-//! component's final size, so the error test is relative in every component.
+//! Tolerances: each model's own default rule (`ModelInstance::default_atol`, the
+//! one rule the CLI, the studies and the benches use): atol = rtol · 1e-4 for HIRES,
+//! VDPOL and OREGO (the usual choice for scd tables, reference/test-set.md). ROBER
+//! ends with y1 ≈ 2e-8 and y2 ≈ 8e-14, and scd asks for relative accuracy in every
+//! component, so its atol is the vector `rtol · (1e-10, 1e-20, 1e-4)`: each entry is
+//! rtol times a scale far below that component's final size, so the error test is
+//! relative in every component.
 //!
 //! Run with `--nocapture` to see the measured tables.
 
-use stickslip_models::{build_model, ModelInstance};
+use stickslip_models::{build_model, run_model, ModelInstance};
 use stickslip_solvers::registry::{self, MethodInfo};
 use stickslip_solvers::{integrate_to, Options, Stats, Stepper};
 use stickslip_validation::problems::LinearSystem;
@@ -26,22 +28,16 @@ fn model(name: &str) -> ModelInstance {
     build_model(name, &[]).unwrap_or_else(|e| panic!("model {name}: {e}"))
 }
 
-fn atol(model: &str, rtol: f64, n: usize) -> Vec<f64> {
-    match model {
-        "rober" | "rober-dae" => vec![rtol * 1e-10, rtol * 1e-20, rtol * 1e-4],
-        _ => vec![rtol * 1e-4; n],
-    }
-}
-
 /// Integrates model `name` (default parameters) over its published interval with
-/// `method` at `rtol`; returns the final state, the reference and the stats.
+/// `method` at `rtol` and the model's default atol, through the one run path;
+/// returns the final state, the reference and the stats.
 fn run(name: &str, method: &str, rtol: f64) -> (Vec<f64>, Vec<f64>, Stats) {
     let inst = model(name);
     let reference = inst.reference.as_ref().unwrap_or_else(|| panic!("{name} has no reference")).y.clone();
-    let opts = Options::new(rtol, 0.0).with_atol_vector(atol(name, rtol, inst.y0.len()));
-    let mut s = registry::build(method, inst.problem, inst.t0, &inst.y0, opts).unwrap();
-    integrate_to(&mut s, inst.t_end).unwrap_or_else(|e| panic!("{name} with {method} at rtol {rtol:e}: {e}"));
-    (s.y().to_vec(), reference, *s.stats())
+    let opts = inst.default_options(rtol);
+    let r = run_model(inst, method, opts, &[], false)
+        .unwrap_or_else(|e| panic!("{name} with {method} at rtol {rtol:e}: {e}"));
+    (r.final_state, reference, r.stats)
 }
 
 #[test]

@@ -211,6 +211,13 @@ pub fn problem(p: &GrinderParams) -> Result<(crate::contact::DynModel, Vec<Strin
     Ok((Box::new(sys), names))
 }
 
+/// Default absolute tolerance of the grinder as a multiple of rtol: the states are
+/// positions of order 1e-6…1e-4 m (the carriage strain x0 = 5e-6 m), velocities of
+/// order 1e-3 m/s and the scaled contact rate `z` of the same order, so
+/// `atol = rtol * 1e-3` asks for about rtol relative accuracy in the velocities and
+/// keeps the positions controlled to a fraction of a micrometre at loose rtol.
+pub const GRINDER_ATOL_SCALE: f64 = 1e-3;
+
 /// Builds the grinder from `--set` settings: phase 1 or 2, `t0 = 0`, all states
 /// zero (the table starts stuck; consistent for the DAE: before `t1` its
 /// algebraic equation is `z = 0`, and at `t1 = 0` the balance
@@ -232,6 +239,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: None,
         sliding_velocity: Some(1),
+        atol_scale: vec![GRINDER_ATOL_SCALE; n],
     })
 }
 

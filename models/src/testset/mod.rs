@@ -1,5 +1,11 @@
 //! The classic stiff test problems (Hairer & Wanner; the Bari test set).
 
+/// Default absolute tolerance of the test-set problems as a multiple of rtol:
+/// `atol = rtol * 1e-4`, the test set's usual choice for scd tables (Mazzia et al.,
+/// "Test Set for IVP Solvers"; HIRES, VDPOL and OREGO), and for Prothero–Robinson,
+/// whose solution `sin t` is of size one.
+pub const ATOL_SCALE: f64 = 1e-4;
+
 pub mod hires;
 pub mod orego;
 pub mod prothero_robinson;

@@ -113,6 +113,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: Some(Reference { y: vec![ProtheroRobinson::exact(t_end)], source: SOURCE }),
         sliding_velocity: None,
+        atol_scale: vec![super::ATOL_SCALE; 1],
     })
 }
 

@@ -30,6 +30,12 @@ pub const K3: f64 = 1e4;
 pub const T_END: f64 = 1e11;
 /// Initial state.
 pub const Y0: [f64; 3] = [1.0, 0.0, 0.0];
+/// Default absolute tolerances per component as multiples of rtol. The scd of the
+/// test set asks for relative accuracy in every component, and ROBER's are of very
+/// different sizes at the end (y1 ~ 2e-8, y2 ~ 8e-14, y3 ~ 1), so each gets an
+/// absolute tolerance well below its own size: y1 and y2 are then controlled
+/// relatively, y3 (of size one) keeps the usual `1e-4 rtol`.
+pub const ATOL_SCALE: [f64; 3] = [1e-10, 1e-20, 1e-4];
 /// Published reference `y(1e11)` (Test Set for IVP Solvers, release 2.3).
 pub const REFERENCE: [f64; 3] = [0.2083340149701255e-7, 0.8333360770334713e-13, 0.9999999791665050];
 const SOURCE: &str = "Test Set for IVP Solvers (Mazzia, Magherini, Iavernaro; Bari), release 2.3: ROBER at t = 1e11";
@@ -189,6 +195,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: published.then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE }),
         sliding_velocity: None,
+        atol_scale: ATOL_SCALE.to_vec(),
     })
 }
 
@@ -209,6 +216,7 @@ pub fn build_dae(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: published.then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE_DAE }),
         sliding_velocity: None,
+        atol_scale: ATOL_SCALE.to_vec(),
     })
 }
 

@@ -101,6 +101,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         parameters: Vec::new(),
         reference: (eps == EPS && t_end == T_END).then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE }),
         sliding_velocity: None,
+        atol_scale: vec![super::ATOL_SCALE; 2],
     })
 }
 

@@ -252,12 +252,14 @@ pub struct Bdf<P> {
 }
 
 impl<P: OdeProblem> Bdf<P> {
-    /// A variable-order BDF stepper at `(t0, y0)` with default [`BdfOptions`].
+    /// A variable-order BDF stepper at `(t0, y0)` with the [`BdfOptions`] carried
+    /// by `opts` ([`Options::bdf`], the path the registry and the CLI use).
     ///
     /// # Errors
     /// Invalid options, a state of the wrong size or not finite, a non-finite `f(t0, y0)`.
     pub fn new(problem: P, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
-        Self::with_options(problem, t0, y0, opts, BdfOptions::default())
+        let bdf = opts.bdf;
+        Self::with_options(problem, t0, y0, opts, bdf)
     }
 
     /// A stepper with explicit [`BdfOptions`] (maximum or fixed order).

@@ -1,0 +1,165 @@
+//! The reliability matrix (issue 11, DESIGN §8 "Trust"): every own stiff method
+//! solves every listed model at every rtol from 1e-3 to 1e-12 with the model's
+//! default atol, and its final state is within `100 (atol_i + rtol |ref_i|)` of the
+//! reference in every component. A run that fails must fail with a typed error;
+//! this test asks for more: it requires success everywhere, so a new failure or a
+//! silent wrong answer (the worst defect a numerics toolkit can have) fails it.
+//!
+//! The methods are read from the registry (every implicit method of our own:
+//! families `rosenbrock`, `radau`, `bdf`), so a newly registered method cannot escape
+//! the matrix. Third-order methods are held to rtol >= 1e-10 (at 1e-12 a third-order
+//! method needs ~10^4 times the steps of a fifth-order one: a cost, not a defect).
+//!
+//! References: the published Bari test-set values for ROBER (ODE and DAE forms),
+//! HIRES and VDPOL (`reference/test-set.md`), the computed OREGO reference of
+//! `models/src/testset/orego.rs` (Radau IIA at orders 5 and 7 in extended
+//! precision), the exact `sin(t_end)` for Prothero–Robinson. The grinder has no closed
+//! form: its reference is rodas5p at rtol 1e-13, accepted only if radau5 (a different
+//! family, collocation instead of Rosenbrock) at rtol 1e-13 agrees with it within the
+//! strictest bound of the matrix.
+
+use std::sync::Mutex;
+use stickslip_models::{build_model, run_model, ModelInstance, RunError};
+use stickslip_solvers::registry;
+
+const RTOLS: [f64; 10] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
+/// The bound of the issue: within `FACTOR (atol_i + rtol |ref_i|)` in every component.
+const FACTOR: f64 = 100.0;
+
+/// A model configuration of the matrix.
+#[derive(Debug, Clone)]
+struct Case {
+    model: &'static str,
+    settings: Vec<(String, String)>,
+}
+
+impl Case {
+    fn label(&self) -> String {
+        let s: Vec<String> = self.settings.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        format!("{} {}", self.model, s.join(" "))
+    }
+
+    fn build(&self) -> ModelInstance {
+        build_model(self.model, &self.settings).unwrap_or_else(|e| panic!("{}: {e}", self.label()))
+    }
+}
+
+fn cases() -> Vec<Case> {
+    let mut v: Vec<Case> = ["rober", "rober-dae", "hires", "vdpol", "orego", "prothero-robinson"]
+        .into_iter()
+        .map(|m| Case { model: m, settings: Vec::new() })
+        .collect();
+    let kv = |pairs: &[(&str, &str)]| pairs.iter().map(|(k, x)| ((*k).to_string(), (*x).to_string())).collect();
+    for friction in ["paper", "falling", "coulomb", "stribeck"] {
+        v.push(Case { model: "grinder", settings: kv(&[("phase", "1"), ("friction", friction)]) });
+        for formulation in ["dae", "regularized", "rigid"] {
+            v.push(Case {
+                model: "grinder",
+                settings: kv(&[("phase", "2"), ("friction", friction), ("formulation", formulation)]),
+            });
+        }
+    }
+    v
+}
+
+/// Every own implicit method, from the registry.
+fn stiff_methods() -> Vec<&'static registry::MethodInfo> {
+    let v: Vec<_> = registry::methods().filter(|m| matches!(m.family, "rosenbrock" | "radau" | "bdf")).collect();
+    assert!(v.len() >= 5, "expected ros3p, rodas4, rodas5p, radau5 and bdf at least");
+    v
+}
+
+/// `max_i |y_i - ref_i| / (atol_i + rtol |ref_i|)`; NaN-safe (NaN counts as infinite).
+fn scaled_error(y: &[f64], reference: &[f64], atol: &[f64], rtol: f64) -> f64 {
+    y.iter()
+        .zip(reference)
+        .zip(atol)
+        .map(|((a, r), at)| {
+            let e = (a - r).abs() / (at + rtol * r.abs());
+            if e.is_nan() {
+                f64::INFINITY
+            } else {
+                e
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The final state of `method` on `case` at `rtol` (default atol), or the error.
+fn final_state(case: &Case, method: &str, rtol: f64) -> Result<(Vec<f64>, Vec<f64>), RunError> {
+    let inst = case.build();
+    let opts = inst.default_options(rtol);
+    let atol = opts.atol_vector(inst.y0.len());
+    run_model(inst, method, opts, &[], false).map(|r| (r.final_state, atol))
+}
+
+/// The reference of `case`: published or exact where the model carries one, else the
+/// cross-checked rodas5p/radau5 pair at rtol 1e-13 (see the module doc).
+fn reference(case: &Case) -> Vec<f64> {
+    if let Some(r) = case.build().reference {
+        return r.y;
+    }
+    let (a, _) = final_state(case, "rodas5p", 1e-13).unwrap_or_else(|e| panic!("{} reference: {e}", case.label()));
+    let (b, _) = final_state(case, "radau5", 1e-13).unwrap_or_else(|e| panic!("{} check: {e}", case.label()));
+    let atol = case.build().default_options(1e-12).atol_vector(a.len());
+    let gap = scaled_error(&b, &a, &atol, 1e-12);
+    assert!(gap <= FACTOR, "{}: rodas5p and radau5 at rtol 1e-13 differ by {gap:.3} bounds", case.label());
+    a
+}
+
+#[test]
+fn every_stiff_method_solves_every_model_at_every_tolerance() {
+    let cases = cases();
+    let methods = stiff_methods();
+    let refs: Vec<Vec<f64>> = cases.iter().map(reference).collect();
+    let mut jobs = Vec::new();
+    for (ci, _) in cases.iter().enumerate() {
+        for m in &methods {
+            for &rtol in &RTOLS {
+                if m.order <= 3 && rtol < 1e-10 {
+                    continue;
+                }
+                jobs.push((ci, m.name, rtol));
+            }
+        }
+    }
+    let next = Mutex::new(0usize);
+    let problems = Mutex::new(Vec::new());
+    let worst = Mutex::new(0.0_f64);
+    // Two workers: the matrix is hundreds of short runs (about 15 s in all).
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let k = {
+                    let mut n = next.lock().unwrap();
+                    *n += 1;
+                    *n - 1
+                };
+                let Some(&(ci, method, rtol)) = jobs.get(k) else { break };
+                let case = &cases[ci];
+                let line = match final_state(case, method, rtol) {
+                    Ok((y, atol)) => {
+                        let e = scaled_error(&y, &refs[ci], &atol, rtol);
+                        let mut w = worst.lock().unwrap();
+                        *w = w.max(e);
+                        (e > FACTOR).then(|| format!("WRONG {} {method} rtol {rtol:e}: {e:.3} bounds", case.label()))
+                    }
+                    Err(e) => Some(format!("FAIL  {} {method} rtol {rtol:e}: {e}", case.label())),
+                };
+                if let Some(l) = line {
+                    problems.lock().unwrap().push(l);
+                }
+            });
+        }
+    });
+    let mut problems = problems.into_inner().unwrap();
+    problems.sort();
+    eprintln!("{} runs; largest error {:.3} bounds (bound {FACTOR})", jobs.len(), worst.into_inner().unwrap());
+    assert!(
+        problems.is_empty(),
+        "{} of {} runs failed or were wrong:\n{}",
+        problems.len(),
+        jobs.len(),
+        problems.join("\n")
+    );
+}
