@@ -142,7 +142,7 @@ impl Options {
             "h_max" => self.h_max = number()?,
             "max_steps" => self.max_steps = count()?,
             "bdf.max_order" => self.bdf.max_order = count()?,
-            "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = flag()?,
+            "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
             _ => {
                 let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(SolverError::InvalidOption(format!(
@@ -213,7 +213,10 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
     ("h_max", "largest step (s); default: unlimited"),
     ("max_steps", "limit on attempted steps per integration; default 500000"),
     ("bdf.max_order", "bdf: highest order, 1..5; default 5"),
-    ("bdf.suppress_algebraic", "bdf: leave algebraic components out of the error test (true/false)"),
+    (
+        "bdf.suppress_algebraic",
+        "bdf: leave all algebraic components out of the error test (true) or none (false); default: as the model declares",
+    ),
 ];
 
 /// Checks an integration interval: finite, and `t_end` strictly after `t0`.
