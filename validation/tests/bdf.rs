@@ -446,7 +446,8 @@ fn grinder_phase2_at_the_cli_defaults() {
     let stribeck = [("phase", "2"), ("friction", "stribeck")];
     let ref_falling = reference(&falling);
     let ref_stribeck = reference(&stribeck);
-    let cases: [(&[(&str, &str)], &[f64], f64); 5] = [
+    type Settings<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(Settings, &[f64], f64); 5] = [
         (&falling, &ref_falling, 1e-6),
         (&falling, &ref_falling, 1e-3),
         (&falling, &ref_falling, 1e-4),
