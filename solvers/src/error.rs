@@ -50,6 +50,31 @@ pub enum SolverError {
         /// Time reached.
         t: f64,
     },
+    /// The local error test failed too many times in a row within one step (the
+    /// attempt limit of an external solver, e.g. diffsol's `max_error_test_failures`;
+    /// CVODE's `CV_ERR_FAILURE`): the step size was still representable, but no step
+    /// the method could take met the tolerance.
+    #[error("{failures} consecutive error-test failures at t = {t:e} (h = {h:e})")]
+    ErrorTestFailures {
+        /// Time reached.
+        t: f64,
+        /// The last step size tried.
+        h: f64,
+        /// Consecutive failures counted in that step.
+        failures: usize,
+    },
+    /// An external solver (the diffsol adapters) failed for a reason with no typed
+    /// counterpart here: an unexpected error of its own, or a panic caught at the
+    /// adapter's boundary (the stepper then refuses to step until it is restarted).
+    #[error("{solver} failed at t = {t:e}: {message}")]
+    External {
+        /// Time reached.
+        t: f64,
+        /// Which solver.
+        solver: &'static str,
+        /// Its message.
+        message: String,
+    },
     /// The right-hand side or the state became NaN or infinite.
     #[error("non-finite state or right-hand side at t = {t:e}")]
     NonFinite {
@@ -90,6 +115,8 @@ impl SolverError {
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }
+            | Self::ErrorTestFailures { t, .. }
+            | Self::External { t, .. }
             | Self::NonFinite { t }
             | Self::Zeno { t, .. } => Some(t),
             _ => None,
