@@ -30,7 +30,9 @@ pub enum SolverError {
         h: f64,
     },
     /// The local error test kept failing in one step (CVODE's `CV_ERR_FAILURE`): the
-    /// step was cut `failures` times, down to `h`, without meeting the tolerance.
+    /// step was cut `failures` times, down to `h`, without meeting the tolerance
+    /// (bdf when the cuts reach underflow; the diffsol adapters at diffsol's
+    /// `max_error_test_failures`).
     #[error("error test failed {failures} times in one step at t = {t:e} (h = {h:e})")]
     ErrorTestFailures {
         /// Time reached.
@@ -60,19 +62,6 @@ pub enum SolverError {
     NewtonDivergence {
         /// Time reached.
         t: f64,
-    },
-    /// The local error test failed too many times in a row within one step (the
-    /// attempt limit of an external solver, e.g. diffsol's `max_error_test_failures`;
-    /// CVODE's `CV_ERR_FAILURE`): the step size was still representable, but no step
-    /// the method could take met the tolerance.
-    #[error("{failures} consecutive error-test failures at t = {t:e} (h = {h:e})")]
-    ErrorTestFailures {
-        /// Time reached.
-        t: f64,
-        /// The last step size tried.
-        h: f64,
-        /// Consecutive failures counted in that step.
-        failures: usize,
     },
     /// An external solver (the diffsol adapters) failed for a reason with no typed
     /// counterpart here: an unexpected error of its own, or a panic caught at the
@@ -127,7 +116,6 @@ impl SolverError {
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }
-            | Self::ErrorTestFailures { t, .. }
             | Self::External { t, .. }
             | Self::NonFinite { t }
             | Self::Zeno { t, .. } => Some(t),
