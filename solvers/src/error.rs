@@ -29,6 +29,19 @@ pub enum SolverError {
         /// The step size that was too small.
         h: f64,
     },
+    /// The local error test kept failing in one step (CVODE's `CV_ERR_FAILURE`): the
+    /// step was cut `failures` times, down to `h`, without meeting the tolerance
+    /// (bdf when the cuts reach underflow; the diffsol adapters at diffsol's
+    /// `max_error_test_failures`).
+    #[error("error test failed {failures} times in one step at t = {t:e} (h = {h:e})")]
+    ErrorTestFailures {
+        /// Time reached.
+        t: f64,
+        /// The last step size tried.
+        h: f64,
+        /// Error-test failures in the step.
+        failures: usize,
+    },
     /// `max_steps` accepted-or-rejected steps were taken before reaching the end.
     #[error("too many steps ({max_steps}) at t = {t:e}")]
     TooManySteps {
@@ -49,6 +62,18 @@ pub enum SolverError {
     NewtonDivergence {
         /// Time reached.
         t: f64,
+    },
+    /// An external solver (the diffsol adapters) failed for a reason with no typed
+    /// counterpart here: an unexpected error of its own, or a panic caught at the
+    /// adapter's boundary (the stepper then refuses to step until it is restarted).
+    #[error("{solver} failed at t = {t:e}: {message}")]
+    External {
+        /// Time reached.
+        t: f64,
+        /// Which solver.
+        solver: &'static str,
+        /// Its message.
+        message: String,
     },
     /// The right-hand side or the state became NaN or infinite.
     #[error("non-finite state or right-hand side at t = {t:e}")]
@@ -87,9 +112,11 @@ impl SolverError {
     pub fn time_reached(&self) -> Option<f64> {
         match *self {
             Self::StepSizeUnderflow { t, .. }
+            | Self::ErrorTestFailures { t, .. }
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }
+            | Self::External { t, .. }
             | Self::NonFinite { t }
             | Self::Zeno { t, .. } => Some(t),
             _ => None,

@@ -137,9 +137,11 @@ fn run(name: &str, rtol: f64) -> (Vec<f64>, Vec<f64>, Stats) {
 
 /// Minimum scd required of `bdf` at rtol 1e-6, 1e-8, 1e-10.
 ///
-/// Measured at exactly these tolerances: ROBER 5.16, 7.00, 8.63; HIRES 4.74, 6.41, 8.21;
-/// VDPOL 4.70, 6.50, 8.37; OREGO 3.96, 6.99, 7.36. A single tolerance is one sample of a
-/// noisy quantity: over rtol = (0.7, 0.8, …, 1.6) × each value the scd ranges over
+/// Measured at exactly these tolerances: ROBER 5.38, 6.98, 8.62; HIRES 4.76, 6.77, 8.42;
+/// VDPOL 4.75, 6.63, 8.03; OREGO 3.93, 6.11, 7.51 (with CVODE's Newton test, before the
+/// `ρ/(1-ρ)` one: 5.16, 7.00, 8.63; 4.74, 6.41, 8.21; 4.70, 6.50, 8.37; 3.96, 6.99, 7.36).
+/// A single tolerance is one sample of a noisy quantity: with CVODE's Newton test, over
+/// rtol = (0.7, 0.8, …, 1.6) × each value the scd ranged over
 /// ROBER 4.96-5.86, 6.95-7.03, 8.59-8.69; HIRES 4.40-4.80, 6.26-6.92, 8.14-8.48;
 /// VDPOL 4.61-5.73, 6.33-6.64, 8.17-8.48; OREGO 3.74-5.17, 5.81-7.11, 7.25-8.37 (OREGO's
 /// error is a phase error of its relaxation spikes). The bounds are 0.3 below the
@@ -370,6 +372,129 @@ fn jacobian_and_lu_are_reused_on_a_linear_problem() {
         assert_eq!(s.problem().rhs_calls(), st.rhs_evals);
         if analytic {
             assert_eq!(s.problem().jac_calls(), st.jac_evals);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------
+// (6) No silent wrong answer at loose tolerances; the paper's model at its defaults
+//     (issue 11).
+// ---------------------------------------------------------------------------------
+
+/// `bdf` through `registry::build` and `run_hybrid`, exactly as `paper-repro simulate`
+/// runs a catalog model (scalar atol, the model's default end time).
+fn simulate(name: &str, settings: &[(&str, &str)], rtol: f64, atol: f64) -> stickslip_solvers::Result<Vec<f64>> {
+    let settings: Vec<(String, String)> = settings.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    let inst = build_model(name, &settings).unwrap();
+    let mut s = registry::build("bdf", inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol)).unwrap();
+    run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default())?;
+    Ok(s.y().to_vec())
+}
+
+/// Largest `|y_i - ref_i| / (atol + rtol |ref_i|)`: the matrix criterion of issue 11
+/// asks for at most 100.
+fn tolerance_units(y: &[f64], reference: &[f64], rtol: f64, atol: f64) -> f64 {
+    y.iter().zip(reference).map(|(a, r)| (a - r).abs() / (atol + rtol * r.abs())).fold(0.0, f64::max)
+}
+
+/// ROBER to t = 1e11 with a scalar atol (the CLI's default 1e-8 and 1e-6), where
+/// `y1 ≈ 2e-8` at the end is controlled by atol alone. On the code before this test
+/// (main at f001dfd) every case returned `y1` of -2e6 to -5e7 with success: the
+/// corrector accepted iterates of a slowly converging Newton iteration (rates
+/// 0.7-0.8 with a stale Jacobian) whose remaining error was about the error
+/// tolerance; `y1` crossed zero near t = 5e10, and from negative `y1` the ODE's own
+/// flow blows up (`y1' ≈ -4.8e-4 y1²` on the slow manifold). Expected values: the
+/// published reference (models' ROBER reference, test-set.md); bound 100 tolerance
+/// units per component, the matrix criterion.
+#[test]
+fn rober_at_loose_tolerances_stays_on_the_reference() {
+    let cases = [
+        ("rober", 1e-3, 1e-8),
+        ("rober", 1e-8, 1e-8),
+        ("rober-dae", 1e-3, 1e-8),
+        ("rober-dae", 1e-7, 1e-8),
+        ("rober-dae", 1e-9, 1e-8),
+    ];
+    for (name, rtol, atol) in cases {
+        let reference = model(name).reference.unwrap().y;
+        let y = simulate(name, &[], rtol, atol).unwrap_or_else(|e| panic!("{name} rtol {rtol:e} atol {atol:e}: {e}"));
+        let units = tolerance_units(&y, &reference, rtol, atol);
+        println!("bdf {name} rtol {rtol:.0e} atol {atol:.0e}: y = {y:?}, {units:.2} tolerance units");
+        assert!(units <= 100.0, "{name} rtol {rtol:e} atol {atol:e}: y = {y:?}, {units:.3e} tolerance units");
+    }
+}
+
+/// The grinder's phase II (cutting from t1 = 0.2 s) at the CLI's defaults and at the
+/// tolerances where it failed before: the model declares its algebraic `z` exempt
+/// from error control (`Phase2::suppressed_algebraic_components`) and bdf honours
+/// that by default. Before (main at f001dfd): step-size underflow at t ≈ 0.2175 s
+/// (falling law, rtol 1e-3 and 1e-6), Newton divergence (1e-4). (The Stribeck law at
+/// rtol 1e-6 still fails, now reported as Newton divergence: repeated Newton failures
+/// on `z` just after t = 0.2489 s cut the step to underflow.) Expected values: rodas5p at rtol 1e-11 (atol 1e-14) on the
+/// same model, an independent one-step method that keeps `z` in its error test; bound
+/// 100 tolerance units per component (the matrix criterion).
+#[test]
+fn grinder_phase2_at_the_cli_defaults() {
+    let reference = |sets: &[(&str, &str)]| {
+        let settings: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let inst = build_model("grinder", &settings).unwrap();
+        let mut s = registry::build("rodas5p", inst.problem, inst.t0, &inst.y0, Options::new(1e-11, 1e-14)).unwrap();
+        run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap();
+        s.y().to_vec()
+    };
+    let falling = [("phase", "2")];
+    let stribeck = [("phase", "2"), ("friction", "stribeck")];
+    let ref_falling = reference(&falling);
+    let ref_stribeck = reference(&stribeck);
+    type Settings<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(Settings, &[f64], f64); 5] = [
+        (&falling, &ref_falling, 1e-6),
+        (&falling, &ref_falling, 1e-3),
+        (&falling, &ref_falling, 1e-4),
+        (&falling, &ref_falling, 1e-10),
+        (&stribeck, &ref_stribeck, 1e-5),
+    ];
+    for (sets, reference, rtol) in cases {
+        let y = simulate("grinder", sets, rtol, 1e-8).unwrap_or_else(|e| panic!("grinder {sets:?} rtol {rtol:e}: {e}"));
+        // z (index 7) is exempt from error control: compare the differential states.
+        let units = tolerance_units(&y[..7], &reference[..7], rtol, 1e-8);
+        println!("bdf grinder {sets:?} rtol {rtol:.0e}: {units:.2} tolerance units");
+        assert!(units <= 100.0, "grinder {sets:?} rtol {rtol:e}: y = {y:?} vs {reference:?}");
+    }
+}
+
+/// The one phase-II case of the matrix that bdf still fails (Stribeck law, `dae`,
+/// rtol 1e-6, atol 1e-8): repeated Newton failures on `z` just after t = 0.2489 s cut
+/// the step to underflow. Before (main at f001dfd) that was reported as a bare
+/// "step size underflow"; the matrix criterion of issue 11 allows a failure only with
+/// a typed error that names the cause. So: either the run is right (100 tolerance
+/// units against rodas5p at 1e-11, as above) or it fails with the corrector's or the
+/// error test's error and the time reached, never with `StepSizeUnderflow`.
+#[test]
+fn a_step_cut_to_underflow_names_its_cause() {
+    let sets = [("phase", "2"), ("friction", "stribeck")];
+    match simulate("grinder", &sets, 1e-6, 1e-8) {
+        Ok(y) => {
+            let settings: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+            let inst = build_model("grinder", &settings).unwrap();
+            let mut s =
+                registry::build("rodas5p", inst.problem, inst.t0, &inst.y0, Options::new(1e-11, 1e-14)).unwrap();
+            run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap();
+            let units = tolerance_units(&y[..7], &s.y()[..7], 1e-6, 1e-8);
+            assert!(units <= 100.0, "{units:.3e} tolerance units");
+        }
+        Err(e) => {
+            println!("bdf grinder stribeck rtol 1e-6: {e}");
+            assert!(
+                matches!(
+                    e,
+                    stickslip_solvers::SolverError::NewtonDivergence { .. }
+                        | stickslip_solvers::SolverError::ErrorTestFailures { .. }
+                ),
+                "{e:?}"
+            );
+            let t = e.time_reached().unwrap();
+            assert!(t > 0.2 && t < 0.5, "t = {t}");
         }
     }
 }

@@ -54,8 +54,11 @@
 //! For index-1 DAEs the algebraic components converge with the order of the formula
 //! (Brenan, Campbell & Petzold, ch. 3), so the predictor–corrector estimate is valid for
 //! them and, as in DASSL and IDA by default, **they stay in the error test and in the
-//! order selection** with the same weights as the differential ones.
-//! [`BdfOptions::suppress_algebraic`] leaves them out (IDA's `IDASetSuppressAlg`).
+//! order selection** with the same weights as the differential ones, unless the problem
+//! declares them exempt ([`OdeProblem::suppressed_algebraic_components`], IDA's
+//! `IDASetSuppressAlg`, DASSL's `info(16)`): a declared component is left out of the
+//! error test and the order selection but stays in the Newton convergence test.
+//! [`BdfOptions::suppress_algebraic`] overrides the declaration either way.
 //! At a (re)start the derivative `y'_0` is made consistent: differential rows from
 //! `M y' = f`, algebraic rows (zero rows of `M`) from the differentiated constraint
 //! `J_i y' + ∂f_i/∂t = 0` (one Jacobian, one LU, one solve). For a diagonal mass matrix
@@ -124,13 +127,17 @@ pub struct BdfOptions {
     /// Run at `max_order` without order selection (reached by raising the order one
     /// per step from the start, or at once from [`Bdf::set_history`]).
     pub fixed_order: bool,
-    /// Leave the algebraic components out of the error test and order selection.
-    pub suppress_algebraic: bool,
+    /// Which algebraic components are left out of the error test and order
+    /// selection: `None` (the default) follows the problem's declaration
+    /// ([`OdeProblem::suppressed_algebraic_components`]), `Some(true)` leaves out
+    /// every algebraic component (IDA's `IDASetSuppressAlg` with the full `id`
+    /// vector), `Some(false)` keeps all of them in.
+    pub suppress_algebraic: Option<bool>,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
-        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: false }
+        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None }
     }
 }
 
@@ -238,10 +245,12 @@ pub struct Bdf<P> {
     steps_at_jac: usize,
     steps_at_lu: usize,
     weights: ErrorWeights,
-    /// Weights with the algebraic components zeroed (used when suppressing them).
+    /// Weights with the suppressed components zeroed (used when `suppress` is set).
     masked_weights: Vec<f64>,
-    /// Components that are algebraic according to the problem.
-    algebraic: Vec<bool>,
+    /// Components left out of the error test (refreshed at each start).
+    suppressed: Vec<bool>,
+    /// Whether any component is suppressed.
+    suppress: bool,
     /// Zero rows of the mass matrix (refreshed at each start).
     zero_rows: Vec<bool>,
     /// Accepted steps since the last (re)start.
@@ -252,12 +261,14 @@ pub struct Bdf<P> {
 }
 
 impl<P: OdeProblem> Bdf<P> {
-    /// A variable-order BDF stepper at `(t0, y0)` with default [`BdfOptions`].
+    /// A variable-order BDF stepper at `(t0, y0)` with the [`BdfOptions`] carried
+    /// by `opts` ([`Options::bdf`], the path the registry and the CLI use).
     ///
     /// # Errors
     /// Invalid options, a state of the wrong size or not finite, a non-finite `f(t0, y0)`.
     pub fn new(problem: P, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
-        Self::with_options(problem, t0, y0, opts, BdfOptions::default())
+        let bdf = opts.bdf;
+        Self::with_options(problem, t0, y0, opts, bdf)
     }
 
     /// A stepper with explicit [`BdfOptions`] (maximum or fixed order).
@@ -273,7 +284,6 @@ impl<P: OdeProblem> Bdf<P> {
         let mut z = vec![0.0; cols * n];
         z[..n].copy_from_slice(y0);
         let weights = ErrorWeights::new(opts.rtol, opts.atol_vector(n));
-        let algebraic = problem.algebraic_components();
         let mut me = Self {
             problem,
             opts,
@@ -314,7 +324,8 @@ impl<P: OdeProblem> Bdf<P> {
             steps_at_lu: 0,
             weights,
             masked_weights: vec![0.0; n],
-            algebraic,
+            suppressed: vec![false; n],
+            suppress: false,
             zero_rows: vec![false; n],
             nst: 0,
             attempts: 0,
@@ -438,7 +449,8 @@ impl<P: OdeProblem> Bdf<P> {
         Ok(())
     }
 
-    /// Zero rows of the mass matrix and (when suppressing) the algebraic mask.
+    /// Zero rows of the mass matrix and the components left out of the error test
+    /// (only at (re)starts, after which the problem may have changed).
     fn refresh_structure(&mut self) {
         let n = self.n;
         match self.problem.mass() {
@@ -454,10 +466,19 @@ impl<P: OdeProblem> Bdf<P> {
                 }
             }
         }
-        if self.bdf.suppress_algebraic {
-            // Not per step: only at (re)starts, after which the problem may have changed.
-            self.algebraic = self.problem.algebraic_components();
-        }
+        self.suppressed = match self.bdf.suppress_algebraic {
+            Some(false) => vec![false; n],
+            Some(true) => self.problem.algebraic_components(),
+            None => {
+                // Only algebraic components may be exempted: a differential one
+                // left out would be integrated without any error control.
+                let alg = self.problem.algebraic_components();
+                let mut declared = self.problem.suppressed_algebraic_components();
+                declared.resize(n, false);
+                declared.iter().zip(&alg).map(|(&d, &a)| d && a).collect()
+            }
+        };
+        self.suppress = self.suppressed.iter().any(|&s| s);
     }
 
     /// Refreshes the weights from the state at the start of the step (and the masked
@@ -465,17 +486,17 @@ impl<P: OdeProblem> Bdf<P> {
     fn update_weights(&mut self) {
         let n = self.n;
         self.weights.update(&self.z_saved[..n], &self.z_saved[..n]);
-        if self.bdf.suppress_algebraic {
-            for ((m, &w), &alg) in self.masked_weights.iter_mut().zip(self.weights.weights()).zip(&self.algebraic) {
-                *m = if alg { 0.0 } else { w };
+        if self.suppress {
+            for ((m, &w), &off) in self.masked_weights.iter_mut().zip(self.weights.weights()).zip(&self.suppressed) {
+                *m = if off { 0.0 } else { w };
             }
         }
     }
 
-    /// WRMS norm used by the error test and order selection (algebraic components
-    /// masked out when asked for).
+    /// WRMS norm used by the error test and order selection (suppressed components
+    /// masked out).
     fn err_norm(&self, v: &[f64]) -> f64 {
-        if self.bdf.suppress_algebraic {
+        if self.suppress {
             wrms(v, &self.masked_weights)
         } else {
             self.weights.wrms(v)
@@ -656,6 +677,15 @@ impl<P: OdeProblem> Bdf<P> {
     }
 }
 
+/// The typed error of a corrector failure at `t`.
+fn newton_error(failure: Failure, t: f64) -> SolverError {
+    match failure {
+        Failure::Singular => SolverError::SingularMatrix { t },
+        Failure::NonFinite => SolverError::NonFinite { t },
+        Failure::Diverged => SolverError::NewtonDivergence { t },
+    }
+}
+
 impl<P: OdeProblem> Stepper for Bdf<P> {
     type Problem = P;
 
@@ -684,9 +714,29 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         let mut newton_fails = 0usize;
         let mut err_fails = 0usize;
         let mut after_failure = false;
+        // The last failure of this step, if any: `None` for the error test, otherwise
+        // the Newton failure. A step cut to underflow reports that cause, not just
+        // "underflow".
+        let mut last_failure: Option<Option<Failure>> = None;
         loop {
-            let (h, hits_stop) =
-                next_step(self.t, self.h, self.opts.h_max, self.t_stop, self.attempts, self.opts.max_steps, fixed)?;
+            let (h, hits_stop) = match next_step(
+                self.t,
+                self.h,
+                self.opts.h_max,
+                self.t_stop,
+                self.attempts,
+                self.opts.max_steps,
+                fixed,
+            ) {
+                Err(SolverError::StepSizeUnderflow { t, h }) => {
+                    return Err(match last_failure {
+                        Some(None) => SolverError::ErrorTestFailures { t, h, failures: err_fails },
+                        Some(Some(f)) => newton_error(f, t),
+                        None => SolverError::StepSizeUnderflow { t, h },
+                    });
+                }
+                r => r?,
+            };
             self.attempts += 1;
             if h != self.h {
                 self.rescale_to(h);
@@ -701,7 +751,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
             self.update_weights();
             match self.correct(t_new, after_failure) {
                 Ok(acnrm) => {
-                    let dsm = if self.bdf.suppress_algebraic { self.err_norm(&self.acor) } else { acnrm } * self.tq[2];
+                    let dsm = if self.suppress { self.err_norm(&self.acor) } else { acnrm } * self.tq[2];
                     if fixed || dsm <= 1.0 {
                         self.complete_step(t_new, h);
                         self.prepare_next(dsm);
@@ -713,6 +763,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.error_test_failures += 1;
                     err_fails += 1;
                     after_failure = true;
+                    last_failure = Some(None);
                     self.z.copy_from_slice(&self.z_saved);
                     self.eta_max = 1.0;
                     if err_fails <= ERR_FAILS_BEFORE_ORDER_DROP {
@@ -740,13 +791,9 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.newton_failures += 1;
                     newton_fails += 1;
                     after_failure = true;
+                    last_failure = Some(Some(failure));
                     if fixed || newton_fails >= MAX_NEWTON_FAILS {
-                        let t = self.t;
-                        return Err(match failure {
-                            Failure::Singular => SolverError::SingularMatrix { t },
-                            Failure::NonFinite => SolverError::NonFinite { t },
-                            Failure::Diverged => SolverError::NewtonDivergence { t },
-                        });
+                        return Err(newton_error(failure, self.t));
                     }
                     self.eta_max = 1.0;
                     self.rescale(ETA_NEWTON_FAIL);
