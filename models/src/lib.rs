@@ -23,4 +23,4 @@ pub use catalog::{build_model, model_names, model_params, ModelInstance};
 pub use contact::{ContactMode, DynModel, Model, SlidingBody};
 pub use error::ModelError;
 pub use params::{ParamSet, ParamSpec, ParamValue};
-pub use run::{run_model, ModelRun, RunError};
+pub use run::{run_model, run_model_observed, ModelRun, RunError};

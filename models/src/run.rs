@@ -8,10 +8,11 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::contact::ContactMode;
+use crate::observe::{self, Observed, RunObserver};
 use crate::params::ParamValue;
 use std::time::Instant;
 use stickslip_solvers::registry::{self, MethodInfo};
-use stickslip_solvers::{run_hybrid, HybridOptions, ModeSwitch, Options, SolverError, Stats, Stepper, Trajectory};
+use stickslip_solvers::{HybridOptions, ModeSwitch, Options, SolverError, Stats, Stepper, Trajectory};
 use thiserror::Error;
 
 /// Why a run did not complete.
@@ -65,6 +66,10 @@ pub struct ModelRun {
     pub switches: Vec<ModeSwitch<ContactMode>>,
     /// Evaluations of the guard functions.
     pub event_evals: usize,
+    /// What was located on the dense output, independent of the samples: the
+    /// sliding velocity's extrema, the states after switches, the energy account
+    /// (the cycle summary and the classification of the motion read it).
+    pub observed: Observed,
     /// The state at `t_end`.
     pub final_state: Vec<f64>,
     /// The method's work counters.
@@ -144,6 +149,23 @@ pub fn run_model(
     sample_times: &[f64],
     sample_switches: bool,
 ) -> Result<ModelRun, RunError> {
+    let observer = RunObserver::new(&*inst.problem, &[], &[]).map_err(RunError::Setup)?;
+    run_model_observed(inst, method, opts, sample_times, sample_switches, observer)
+}
+
+/// [`run_model`] with the run observer `observer` (made for `inst.problem`; e.g.
+/// `crate::motion::observer` for a classification window).
+///
+/// # Errors
+/// As [`run_model`].
+pub fn run_model_observed(
+    inst: ModelInstance,
+    method: &str,
+    opts: Options,
+    sample_times: &[f64],
+    sample_switches: bool,
+    observer: RunObserver,
+) -> Result<ModelRun, RunError> {
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     let info = method_for(method, inst.name, is_dae)?;
     opts.validate(inst.y0.len()).map_err(RunError::Setup)?;
@@ -151,9 +173,9 @@ pub fn run_model(
     let start = Instant::now();
     let mut stepper = registry::build(info.name, inst.problem, t0, &inst.y0, opts.clone()).map_err(RunError::Setup)?;
     let hopts = HybridOptions { sample_switches, ..HybridOptions::default() };
-    let res = run_hybrid(&mut stepper, t_end, sample_times, &hopts);
+    let res = observe::run(&mut stepper, t_end, sample_times, &hopts, observer);
     let wall_s = start.elapsed().as_secs_f64();
-    let hr =
+    let (hr, observed) =
         res.map_err(|source| RunError::Solver { model: inst.name, method: info.name, source, t_reached: stepper.t() })?;
     Ok(ModelRun {
         model: inst.name,
@@ -169,6 +191,7 @@ pub fn run_model(
         sample_modes: hr.sample_modes,
         switches: hr.switches,
         event_evals: hr.event_evals,
+        observed,
         final_state: stepper.y().to_vec(),
         stats: *stepper.stats(),
         wall_s,

@@ -24,7 +24,7 @@ use crate::exit::{bad, CliError};
 use crate::output::AtolOut;
 use crate::output::{fmt_num, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
-use crate::runner::{self, command_line, Grid};
+use crate::runner::command_line;
 use crate::settings::{parse_settings, parse_sweep, solver_options, Sweep};
 use crate::staging::Staging;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -35,9 +35,9 @@ use std::time::Instant;
 use stickslip_models::grinder::cutting::{CuttingLaw, Ramp};
 use stickslip_models::grinder::friction::FrictionLaw;
 use stickslip_models::grinder::params::GrinderParams;
+use stickslip_models::motion::{self, Class, Classification, AMP_TOL, DECAY_RATIO, NEAR_REST};
 use stickslip_models::run::method_for;
-use stickslip_models::ModelRun;
-use stickslip_models::{ContactMode, ParamSet};
+use stickslip_models::{run_model_observed, ModelRun, ParamSet};
 
 /// Default sweep (m/s): 0.1 to 4 mm/s in steps of 0.1 mm/s.
 pub const DEFAULT_SWEEP: &str = "1e-4:4e-3:40";
@@ -49,102 +49,8 @@ pub const T_MIN: f64 = 0.3;
 pub const CUT_SPAN: f64 = 0.2;
 /// Fraction of the run, at its end, over which the motion is classified.
 pub const WINDOW: f64 = 0.4;
-/// Samples per run in the window (at least), spacing at most `MAX_DT`.
-const MAX_DT: f64 = 1e-4;
-/// An oscillation of `v1` below this fraction of `v0` (half peak to peak) counts as steady.
-pub const AMP_TOL: f64 = 0.01;
-/// Without sticking, an oscillation whose amplitude in the second half of the
-/// window is below this fraction of that in the first half is decaying: steady.
-pub const DECAY_RATIO: f64 = 0.8;
-/// Without exact stick modes (a smooth friction law), a sample counts as stuck
-/// when `v1` is below this fraction of `v0`.
-pub const NEAR_REST: f64 = 0.02;
 /// Default method.
 pub const DEFAULT_METHOD: &str = "rodas5p";
-
-/// The motion over the classification window.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Class {
-    /// Steady sliding (or an oscillation decaying towards it).
-    Steady,
-    /// The table sticks within the window.
-    StickSlip,
-    /// A sustained or growing oscillation without sticking.
-    Oscillating,
-}
-
-impl Class {
-    /// CSV name.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Class::Steady => "steady",
-            Class::StickSlip => "stick-slip",
-            Class::Oscillating => "oscillating",
-        }
-    }
-}
-
-/// What the classifier measured.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Classification {
-    /// The verdict.
-    pub class: Class,
-    /// Half the peak-to-peak range of `v1` over the window (m/s).
-    pub amplitude: f64,
-    /// Smallest `v1` in the window (m/s).
-    pub v_min: f64,
-    /// Largest `v1` in the window (m/s).
-    pub v_max: f64,
-    /// Mean `v1` over the window (m/s).
-    pub v_mean: f64,
-    /// Fraction of the window stuck.
-    pub stick_fraction: f64,
-    /// Amplitude in the second half of the window over that in the first half.
-    pub decay_ratio: f64,
-    /// Whether sticking was read from exact stick modes (else from `v1` near rest).
-    pub exact_stick: bool,
-}
-
-fn half_range(v: &[f64]) -> f64 {
-    let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    if lo.is_finite() {
-        0.5 * (hi - lo)
-    } else {
-        0.0
-    }
-}
-
-/// Classifies the uniformly sampled `(t, v)` of a run with sample modes `modes`
-/// over `t >= window_start`, for feed velocity `v0`.
-#[must_use]
-pub fn classify(t: &[f64], v: &[f64], modes: &[ContactMode], v0: f64, window_start: f64) -> Classification {
-    let k0 = t.partition_point(|&x| x < window_start);
-    let (vw, mw) = (&v[k0..], &modes[k0..]);
-    let n = vw.len().max(1);
-    let exact_stick = modes.contains(&ContactMode::Stick);
-    let stuck = if exact_stick {
-        mw.iter().filter(|&&m| m == ContactMode::Stick).count()
-    } else {
-        vw.iter().filter(|&&x| x.abs() <= NEAR_REST * v0.abs()).count()
-    };
-    let stick_fraction = stuck as f64 / n as f64;
-    let amplitude = half_range(vw);
-    let (lo, hi) = vw.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    let v_mean = vw.iter().sum::<f64>() / n as f64;
-    let mid = vw.len() / 2;
-    let (a1, a2) = (half_range(&vw[..mid]), half_range(&vw[mid..]));
-    let decay_ratio = if a1 > 0.0 { a2 / a1 } else { 0.0 };
-    let class = if stuck > 0 {
-        Class::StickSlip
-    } else if amplitude < AMP_TOL * v0.abs() || decay_ratio < DECAY_RATIO {
-        Class::Steady
-    } else {
-        Class::Oscillating
-    };
-    Classification { class, amplitude, v_min: lo, v_max: hi, v_mean, stick_fraction, decay_ratio, exact_stick }
-}
 
 /// Net linear damping of steady sliding at `v0` (N s/m), with the cutting ramp at `r`:
 /// `c1 + k S'(v0) + r F_st'(v0)`, `k = 1` for the friction curve and `k = 1/2` for the
@@ -166,7 +72,7 @@ struct Point {
     ramp_at_window: f64,
     c_net_curve: f64,
     c_net_memory: f64,
-    result: Result<(Classification, usize, usize, usize), String>,
+    result: Result<(Classification, usize, usize), String>,
 }
 
 struct Job {
@@ -186,17 +92,16 @@ fn run_job(job: &Job, method: &str, rtol: f64, atol: Option<f64>, solver: &Solve
     let p = &job.params;
     let window_start = job.window_start;
     let r = if job.phase == 2 { Ramp { t1: p.t1 }.value(window_start) } else { 0.0 };
-    let dt = MAX_DT.min(p.t_end * WINDOW / 2000.0);
+    // Classified from located quantities only: the run needs no samples.
     let res = stickslip_models::build_model("grinder", &job.settings).map_err(CliError::from).and_then(|inst| {
         let opts = solver_options(rtol, atol, solver, &inst)?;
-        runner::run(inst, method, opts, Grid::Spacing(dt), false)
+        let observer = motion::observer(&*inst.problem, p.v0, window_start, inst.t_end).map_err(CliError::Setup)?;
+        Ok(run_model_observed(inst, method, opts, &[], false, observer)?)
     });
-    let result = res.map_err(|e| e.line()).map(|run: ModelRun| {
-        let iv = run.sliding_velocity.unwrap_or(1);
-        let v = run.component(iv);
-        let c = classify(&run.samples.t, &v, &run.sample_modes, p.v0, window_start);
-        let events = run.switches.iter().filter(|s| s.t >= window_start && s.to == ContactMode::Stick).count();
-        (c, events, run.stats.steps, run.stats.rejected)
+    let result = res.map_err(|e| e.line()).and_then(|run: ModelRun| {
+        let c = motion::classify(&run.observed, p.v0, window_start)
+            .ok_or_else(|| "the run did not reach its classification window".to_string())?;
+        Ok((c, run.stats.steps, run.stats.rejected))
     });
     Point {
         phase: job.phase,
@@ -312,9 +217,11 @@ struct Protocol {
 const PROTOCOL: &str = "Each run starts from rest (drive spring pre-strained by x0). Idle part: T = max(travel_m / v0, \
 t_min_s), or t_end if set. Phase 1 ends at T and is classified over its last window_fraction. Phase 2 cuts from t1 = T (or \
 t1 if set) until t1 + cut_span_s and is classified over [t1 + cut_span_s/2, t1 + cut_span_s]. Classes: stick-slip if the \
-table sticks in the window (exact stick mode, or v1 <= near_rest v0 for a smooth friction law), steady if the half \
+table sticks in the window (exact stick mode, or |v1| <= near_rest v0 for a smooth friction law), steady if the half \
 peak-to-peak amplitude of v1 is below amp_tol v0 or the amplitude in the second half of the window is below decay_ratio \
-times that in the first half, else oscillating. The critical velocity of a phase is the lowest swept v0 from which on \
+times that in the first half, else oscillating. Every figure is located on the dense output, independent of any sampling: \
+v1's extrema as roots of its acceleration, stick time from the located switches (or near_rest crossings), the mean as the \
+displacement over the window (stickslip_models::motion). The critical velocity of a phase is the lowest swept v0 from which on \
 every (successful) run is steady. Linear predictions: v0 where the net damping c1 + S'(v0) + r F_st'(v0) (r the ramp at \
 the window start) of the swept runs last turns positive; 'memory' halves S' (eq. 4 holds the force while decelerating).";
 
@@ -356,7 +263,7 @@ fn csv_bytes(points: &[Point]) -> Result<Vec<u8>, CliError> {
         let tail = [fmt_num(p.ramp_at_window), fmt_num(p.c_net_curve), fmt_num(p.c_net_memory), lin.to_string()];
         let mut row: Vec<String> = common.to_vec();
         match &p.result {
-            Ok((c, events, steps, rejected)) => {
+            Ok((c, steps, rejected)) => {
                 row.extend([
                     c.class.name().to_string(),
                     fmt_num(c.amplitude),
@@ -364,7 +271,7 @@ fn csv_bytes(points: &[Point]) -> Result<Vec<u8>, CliError> {
                     fmt_num(c.v_max),
                     fmt_num(c.v_mean),
                     fmt_num(c.stick_fraction),
-                    events.to_string(),
+                    c.stick_events.to_string(),
                     fmt_num(c.decay_ratio),
                 ]);
                 row.extend(tail);
@@ -616,28 +523,6 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn classifier_on_synthetic_signals() {
-        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
-        let slide = vec![ContactMode::SlipPlus; t.len()];
-        let v0 = 1e-3;
-        let steady: Vec<f64> = t.iter().map(|_| v0).collect();
-        assert_eq!(classify(&t, &steady, &slide, v0, 0.5).class, Class::Steady);
-        let osc: Vec<f64> = t.iter().map(|&x| v0 * (1.0 + 0.5 * (300.0 * x).sin())).collect();
-        assert_eq!(classify(&t, &osc, &slide, v0, 0.5).class, Class::Oscillating);
-        let decaying: Vec<f64> = t.iter().map(|&x| v0 * (1.0 + 0.5 * (-10.0 * x).exp() * (300.0 * x).sin())).collect();
-        assert_eq!(classify(&t, &decaying, &slide, v0, 0.5).class, Class::Steady);
-        let mut modes = slide.clone();
-        let mut ss = osc.clone();
-        for k in (0..t.len()).step_by(50) {
-            modes[k] = ContactMode::Stick;
-            ss[k] = 0.0;
-        }
-        let c = classify(&t, &ss, &modes, v0, 0.5);
-        assert_eq!(c.class, Class::StickSlip);
-        assert!(c.exact_stick && c.stick_fraction > 0.0);
-    }
 
     #[test]
     fn crossings_and_closed_form() {

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 use stickslip_models::contact::cycle_summary;
+use stickslip_models::energy::Energy;
 use stickslip_models::run::method_for;
 use stickslip_models::ContactMode;
 use stickslip_models::ModelRun;
@@ -54,11 +55,14 @@ struct EventsOut {
     total: usize,
 }
 
+/// The located summary of the last cycle (`cycle_summary`).
 #[derive(Serialize)]
 struct CycleOut {
     period_s: f64,
     stick_time_s: f64,
     v_max_m_s: f64,
+    v_min_m_s: f64,
+    v_mean_m_s: f64,
 }
 
 #[derive(Serialize)]
@@ -74,6 +78,8 @@ struct RunManifest<'a> {
     events: EventsOut,
     first_slip_s: Option<f64>,
     last_cycle: Option<CycleOut>,
+    /// The energy account of the run (J).
+    energy: Option<Energy>,
     v1_final_m_s: f64,
     wall_s: Option<f64>,
 }
@@ -411,8 +417,7 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
 
 fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a ModelRun, timing: bool) -> RunManifest<'a> {
     let iv = r.sliding_velocity.unwrap_or(1);
-    let v = r.component(iv);
-    let cyc = cycle_summary(&r.switches, &r.samples.t, &v, r.t_end);
+    let cyc = cycle_summary(&r.observed);
     RunManifest {
         phase,
         figures,
@@ -424,7 +429,14 @@ fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a ModelRun, timing: 
         stats: StatsOut::new(&r.stats, r.event_evals),
         events: EventsOut { stick: r.count_kind("stick"), slip: r.count_kind("slip"), total: r.switches.len() },
         first_slip_s: r.switches.iter().find(|s| ContactMode::switch_kind(s.from, s.to) == "slip").map(|s| s.t),
-        last_cycle: cyc.map(|c| CycleOut { period_s: c.period, stick_time_s: c.stick_time, v_max_m_s: c.v_max }),
+        last_cycle: cyc.map(|c| CycleOut {
+            period_s: c.period,
+            stick_time_s: c.stick_time,
+            v_max_m_s: c.v_max,
+            v_min_m_s: c.v_min,
+            v_mean_m_s: c.v_mean,
+        }),
+        energy: r.observed.energy,
         v1_final_m_s: r.final_state.get(iv).copied().unwrap_or(f64::NAN),
         wall_s: timing.then_some(r.wall_s),
     }

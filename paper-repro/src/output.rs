@@ -6,6 +6,7 @@ use crate::exit::CliError;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 use std::path::Path;
+use stickslip_models::energy::Energy;
 use stickslip_models::ParamValue;
 use stickslip_solvers::{Atol, Stats, Trajectory};
 
@@ -36,8 +37,11 @@ pub struct SimulateReport<'a> {
     pub stats: StatsOut,
     /// Events and mode transitions (empty until the hybrid driver reports them).
     pub events: Vec<EventOut>,
-    /// Stick–slip summary over the last complete cycle (null until computed).
+    /// Stick–slip summary over the last complete cycle (null for models without
+    /// a sliding body).
     pub summary: Option<SummaryOut>,
+    /// The energy account in J (null for models without one).
+    pub energy: Option<Energy>,
     /// Significant correct digits against the model's reference at `t_end`
     /// (null when there is none for this `t_end`, or the error is exactly zero).
     pub reference_scd: Option<f64>,
@@ -156,16 +160,21 @@ pub struct EventOut {
     pub to: String,
 }
 
-/// Stick–slip summary over the last complete cycle.
+/// Stick–slip summary over the last complete cycle, located on the dense output
+/// (`stickslip_models::contact::cycle_summary`); every field null when the motion
+/// is not periodic at the end.
 #[derive(Debug, Clone, Copy, Serialize)]
-#[allow(dead_code)] // constructed once the stick-slip summary is computed
 pub struct SummaryOut {
-    /// Period in s (null when the motion is not periodic).
+    /// Period in s.
     pub period: Option<f64>,
     /// Time spent sticking per cycle in s.
     pub stick_time: Option<f64>,
-    /// Largest table velocity in m/s.
+    /// Largest sliding velocity in the cycle in m/s.
     pub v_max: Option<f64>,
+    /// Smallest sliding velocity in the cycle in m/s (extra).
+    pub v_min: Option<f64>,
+    /// Mean sliding velocity over the cycle (displacement over period) in m/s (extra).
+    pub v_mean: Option<f64>,
 }
 
 /// Prints `report` as one JSON line on stdout.

@@ -68,15 +68,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                 to: sw.to.name().to_string(),
             })
             .collect(),
-        summary: run.sliding_velocity.map(|iv| {
-            let v = run.component(iv);
-            let sum = cycle_summary(&run.switches, &run.samples.t, &v, run.t_end);
+        // Located on the dense output, whatever the samples.
+        summary: run.observed.body.map(|_| {
+            let sum = cycle_summary(&run.observed);
             SummaryOut {
                 period: sum.map(|c| c.period),
                 stick_time: sum.map(|c| c.stick_time),
                 v_max: sum.map(|c| c.v_max),
+                v_min: sum.map(|c| c.v_min),
+                v_mean: sum.map(|c| c.v_mean),
             }
         }),
+        energy: run.observed.energy,
         reference_scd: accuracy.map(|(_, s)| s).filter(|s| s.is_finite()),
         reference_max_rel_error: accuracy.map(|(e, _)| e),
         reference_source: run.reference.as_ref().map(|r| r.source),
