@@ -10,7 +10,7 @@
 use crate::catalog::ModelInstance;
 use crate::contact::ContactMode;
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{check_in, ParamSet, ParamSpec, Range};
 use stickslip_solvers::DenseMatrix;
 use stickslip_solvers::{
     Direction, EventSet, HybridSystem, OdeProblem, Result as SolverResult, SolverError, Transition,
@@ -74,37 +74,27 @@ impl Belt {
     /// A belt oscillator starting in slip+.
     ///
     /// # Errors
-    /// [`ModelError::InvalidValue`] for non-finite values, non-positive mass or
-    /// stiffness, negative damping or friction, or `fk > fs`.
+    /// [`ModelError::InvalidValue`] for a value outside its range in [`specs`]
+    /// (the one place the ranges are written), or `fk > fs`.
     pub fn new(m: f64, k: f64, c: f64, vdr: f64, friction: BeltFriction) -> Result<Self, ModelError> {
-        let bad = |key: &str, reason: &str| Err(ModelError::InvalidValue { key: key.into(), reason: reason.into() });
+        let specs = specs();
         for (key, v) in [("m", m), ("k", k), ("c", c), ("vdr", vdr)] {
-            if !v.is_finite() {
-                return bad(key, "must be finite");
-            }
-        }
-        if m <= 0.0 {
-            return bad("m", "must be > 0");
-        }
-        if k <= 0.0 {
-            return bad("k", "must be > 0");
-        }
-        if c < 0.0 {
-            return bad("c", "must be >= 0");
+            check_in(&specs, key, v)?;
         }
         match friction {
             BeltFriction::Coulomb { fs, fk } => {
-                if !(fs.is_finite() && fk.is_finite()) || fs < 0.0 || fk < 0.0 {
-                    return bad("fs", "friction forces must be finite and >= 0");
-                }
+                check_in(&specs, "fs", fs)?;
+                check_in(&specs, "fk", fk)?;
                 if fk > fs {
-                    return bad("fk", "kinetic friction must not exceed the static limit fs");
+                    return Err(ModelError::InvalidValue {
+                        key: "fk".into(),
+                        reason: format!("{fk}: kinetic friction must not exceed the static limit fs = {fs}"),
+                    });
                 }
             }
             BeltFriction::Falling { fs, delta } => {
-                if !(fs.is_finite() && delta.is_finite()) || fs < 0.0 || delta < 0.0 {
-                    return bad("delta", "fs and delta must be finite and >= 0");
-                }
+                check_in(&specs, "fs", fs)?;
+                check_in(&specs, "delta", delta)?;
             }
         }
         Ok(Self { m, k, c, vdr, friction, mode: ContactMode::SlipPlus })
@@ -313,28 +303,28 @@ pub fn coulomb_cycle(m: f64, k: f64, vdr: f64, fs: f64, fk: f64) -> CoulombCycle
 pub const SUMMARY: &str = "block on a moving belt (m x'' + c x' + k x = F(vdr - x')), exact stick-slip; \
     Coulomb (closed form for c = 0) or falling friction";
 
-fn num(key: &'static str, default: f64, unit: &'static str, doc: &'static str) -> ParamSpec {
-    ParamSpec { key, default: ParamValue::Number(default), unit, doc }
-}
-
-/// The `--set` keys of the belt model (SI units).
+/// The `--set` keys of the belt model (SI units) with their ranges: wide physical
+/// bounds (a milligram to a thousand tonnes, belt speeds up to 1 km/s, forces and
+/// stiffnesses up to 1e9) that keep the spring, damper and friction forces and the
+/// energy far from overflow.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
+    let force = Range::closed(0.0, 1e9);
     vec![
-        ParamSpec {
-            key: "friction",
-            default: ParamValue::Text("coulomb".into()),
-            unit: "",
-            doc: "coulomb (static fs, kinetic fk) or falling (fs / (1 + delta |v_rel|))",
-        },
-        num("m", 1.0, "kg", "block mass"),
-        num("k", 100.0, "N/m", "spring stiffness"),
-        num("c", 0.0, "N s/m", "damping"),
-        num("fs", 2.0, "N", "static friction limit"),
-        num("fk", 1.0, "N", "kinetic friction (coulomb)"),
-        num("delta", 3.0, "s/m", "decay rate of the falling law"),
-        num("vdr", 0.05, "m/s", "belt speed"),
-        num("t_end", 4.0, "s", "end time"),
+        ParamSpec::choice(
+            "friction",
+            "coulomb",
+            &["coulomb", "falling"],
+            "coulomb (static fs, kinetic fk) or falling (fs / (1 + delta |v_rel|))",
+        ),
+        ParamSpec::number("m", 1.0, "kg", Range::closed(1e-6, 1e6), "block mass"),
+        ParamSpec::number("k", 100.0, "N/m", Range::closed(1e-6, 1e9), "spring stiffness"),
+        ParamSpec::number("c", 0.0, "N s/m", Range::closed(0.0, 1e9), "damping"),
+        ParamSpec::number("fs", 2.0, "N", force, "static friction limit"),
+        ParamSpec::number("fk", 1.0, "N", force, "kinetic friction (coulomb)"),
+        ParamSpec::number("delta", 3.0, "s/m", Range::closed(0.0, 1e6), "decay rate of the falling law"),
+        ParamSpec::number("vdr", 0.05, "m/s", Range::closed(-1e3, 1e3), "belt speed"),
+        ParamSpec::number("t_end", 4.0, "s", Range::above(0.0, 1e7), "end time"),
     ]
 }
 
@@ -344,18 +334,14 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// A bad value, with its key.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let friction = set.choice("friction", &["coulomb", "falling"])?;
-    let m = set.number("m", check::positive)?;
-    let k = set.number("k", check::positive)?;
-    let c = set.number("c", check::non_negative)?;
-    let fs = set.number("fs", check::non_negative)?;
-    let law = if friction == "coulomb" {
-        BeltFriction::Coulomb { fs, fk: set.number("fk", check::non_negative)? }
-    } else {
-        BeltFriction::Falling { fs, delta: set.number("delta", check::non_negative)? }
-    };
-    let vdr = set.number("vdr", check::any)?;
-    let t_end = set.number("t_end", check::positive)?;
+    let friction = set.choice("friction")?;
+    let (m, k, c, fs) = (set.number("m")?, set.number("k")?, set.number("c")?, set.number("fs")?);
+    // Both laws' keys are read (and so recorded), whichever law is chosen.
+    let (fk, delta) = (set.number("fk")?, set.number("delta")?);
+    let law =
+        if friction == "coulomb" { BeltFriction::Coulomb { fs, fk } } else { BeltFriction::Falling { fs, delta } };
+    let vdr = set.number("vdr")?;
+    let t_end = set.number("t_end")?;
     let belt = Belt::new(m, k, c, vdr, law)?;
     Ok(ModelInstance {
         name: "belt",

@@ -32,4 +32,13 @@ pub enum ModelError {
         /// What is wrong.
         reason: String,
     },
+    /// Values that are each in range but together are not (for example a
+    /// product of parameters that overflows).
+    #[error("invalid combination of {keys}: {reason}")]
+    Combination {
+        /// The keys involved, comma separated.
+        keys: String,
+        /// What is wrong.
+        reason: String,
+    },
 }

@@ -1,7 +1,10 @@
 //! Command-line definitions (DESIGN section 6). Parsing only: every value is
 //! checked for range where it is used, so that all bad input ends in one
-//! `error:` line and exit status 2 (see [`crate::exit`]).
+//! `error:` line and exit status 2 (see [`crate::exit`]). Numbers and names go
+//! through the value parsers of [`crate::settings`], which ignore surrounding
+//! whitespace as `--set` does; paths are taken as given.
 
+use crate::settings::{integer, name, number};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -49,34 +52,36 @@ pub struct ListArgs {
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Model name (see `paper-repro list`).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = name)]
     pub model: String,
     /// Method name (see `paper-repro list`).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: String,
     /// Model parameter `key=value` (SI units); may be repeated, the last setting of a key wins.
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
-    /// Relative tolerance (> 0).
-    #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1).
+    #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
-    /// Absolute tolerance (>= 0).
-    #[arg(long, value_name = "A", default_value = DEFAULT_ATOL, allow_hyphen_values = true)]
+    /// Absolute tolerance (>= 0; > 0 where a component starts at zero).
+    #[arg(long, value_name = "A", default_value = DEFAULT_ATOL, allow_hyphen_values = true, value_parser = number)]
     pub atol: f64,
     /// End time in s (default: the model's own end time).
-    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = number)]
     pub t_end: Option<f64>,
     /// Print one JSON object on stdout instead of a summary.
     #[arg(long)]
     pub json: bool,
-    /// Write equally spaced dense-output samples (header `t,<state names>`) to FILE.
+    /// Write equally spaced dense-output samples (header `t,<state names>`) to FILE
+    /// (written to a temporary file beside it and renamed, so a failed run leaves
+    /// an existing FILE as it was).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Number of samples for `--csv`, from t0 to t_end inclusive (>= 2).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_SAMPLES, allow_hyphen_values = true)]
+    /// Number of samples for `--csv`, from t0 to t_end inclusive (2 to 1000000).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_SAMPLES, allow_hyphen_values = true, value_parser = integer)]
     pub samples: i64,
     /// Limit on attempted steps (extra to the contract; exceeding it is a solver failure, exit 1).
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = integer)]
     pub max_steps: Option<i64>,
 }
 
@@ -90,13 +95,13 @@ pub struct FiguresArgs {
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
     /// Method name (default: rodas5p).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: Option<String>,
-    /// Relative tolerance (> 0; extra to the contract).
-    #[arg(long, value_name = "R", default_value = "1e-8", allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1; extra to the contract).
+    #[arg(long, value_name = "R", default_value = "1e-8", allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
     /// Absolute tolerance (>= 0, SI; extra to the contract).
-    #[arg(long, value_name = "A", default_value = "1e-11", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", default_value = "1e-11", allow_hyphen_values = true, value_parser = number)]
     pub atol: f64,
     /// Leave wall times out of manifest.json (null), so that every output file is
     /// byte-for-byte reproducible (extra to the contract).
@@ -108,14 +113,14 @@ pub struct FiguresArgs {
 #[derive(Debug, Args)]
 pub struct WorkPrecisionArgs {
     /// Model name.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = name)]
     pub model: String,
     /// Comma-separated method names (default: every registered method).
-    #[arg(long, value_name = "a,b,...", value_delimiter = ',')]
+    #[arg(long, value_name = "a,b,...", value_delimiter = ',', value_parser = name)]
     pub methods: Vec<String>,
     /// Comma-separated relative tolerances (default 1e-2,1e-3,...,1e-10); atol = rtol
     /// times a per-model scale (see docs/results.md).
-    #[arg(long, value_name = "R1,R2,...", value_delimiter = ',', allow_hyphen_values = true)]
+    #[arg(long, value_name = "R1,R2,...", value_delimiter = ',', allow_hyphen_values = true, value_parser = number)]
     pub rtols: Vec<f64>,
     /// Output directory.
     #[arg(long, value_name = "DIR")]
@@ -123,8 +128,8 @@ pub struct WorkPrecisionArgs {
     /// Model parameter `key=value`; may be repeated (extra to the contract).
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
-    /// Timed measurements per point, whose median is reported (>= 3; extra to the contract).
-    #[arg(long, value_name = "N", default_value_t = 3, allow_hyphen_values = true)]
+    /// Timed measurements per point, whose median is reported (3 to 100; extra to the contract).
+    #[arg(long, value_name = "N", default_value_t = 3, allow_hyphen_values = true, value_parser = integer)]
     pub repeats: i64,
 }
 
@@ -142,13 +147,13 @@ pub struct CriticalVelocityArgs {
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub v0: Option<String>,
     /// Method name (default: rodas5p; extra to the contract).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: Option<String>,
-    /// Relative tolerance (> 0; extra to the contract).
-    #[arg(long, value_name = "R", default_value = "1e-7", allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1; extra to the contract).
+    #[arg(long, value_name = "R", default_value = "1e-7", allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
     /// Absolute tolerance (>= 0, SI; extra to the contract).
-    #[arg(long, value_name = "A", default_value = "1e-10", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
     pub atol: f64,
     /// Leave wall times out of manifest.json (null), for byte-reproducible output
     /// (extra to the contract).

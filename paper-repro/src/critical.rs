@@ -32,7 +32,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 use stickslip_models::grinder::cutting::{CuttingLaw, Ramp};
 use stickslip_models::grinder::friction::FrictionLaw;
-use stickslip_models::grinder::params::GrinderParams;
+use stickslip_models::grinder::params::{ContactKind, GrinderParams};
 use stickslip_models::{ContactMode, ParamSet};
 use stickslip_solvers::Options;
 
@@ -46,8 +46,17 @@ pub const T_MIN: f64 = 0.3;
 pub const CUT_SPAN: f64 = 0.2;
 /// Fraction of the run, at its end, over which the motion is classified.
 pub const WINDOW: f64 = 0.4;
-/// Samples per run in the window (at least), spacing at most `MAX_DT`.
+/// Spacing of the samples in the window (s), where between
+/// `MIN_WINDOW_SAMPLES` and `MAX_WINDOW_SAMPLES` samples give it.
 const MAX_DT: f64 = 1e-4;
+/// Fewest samples in the window.
+const MIN_WINDOW_SAMPLES: usize = 2001;
+/// Most samples in the window: only the window is sampled, so a run's memory is
+/// bounded independently of its length (which grows as 1/v0: `--v0 1e-9:2e-9:2`
+/// once asked for 48 GB of samples over the whole run). The cap binds below
+/// v0 = TRAVEL / (MAX_WINDOW_SAMPLES MAX_DT / WINDOW) = 2.4e-5 m/s; stick
+/// intervals shorter than the spacing there are still seen, as stick events.
+const MAX_WINDOW_SAMPLES: usize = 100_001;
 /// An oscillation of `v1` below this fraction of `v0` (half peak to peak) counts as steady.
 pub const AMP_TOL: f64 = 0.01;
 /// Without sticking, an oscillation whose amplitude in the second half of the
@@ -114,13 +123,23 @@ fn half_range(v: &[f64]) -> f64 {
 }
 
 /// Classifies the uniformly sampled `(t, v)` of a run with sample modes `modes`
-/// over `t >= window_start`, for feed velocity `v0`.
+/// over `t >= window_start`, for feed velocity `v0`; `exact_stick` says whether
+/// the contact has exact stick modes (else sticking is read from `v` near rest),
+/// and `stick_events` counts the switches into stick within the window (which
+/// a coarse sample grid may step over).
 #[must_use]
-pub fn classify(t: &[f64], v: &[f64], modes: &[ContactMode], v0: f64, window_start: f64) -> Classification {
+pub fn classify(
+    t: &[f64],
+    v: &[f64],
+    modes: &[ContactMode],
+    v0: f64,
+    window_start: f64,
+    exact_stick: bool,
+    stick_events: usize,
+) -> Classification {
     let k0 = t.partition_point(|&x| x < window_start);
     let (vw, mw) = (&v[k0..], &modes[k0..]);
     let n = vw.len().max(1);
-    let exact_stick = modes.contains(&ContactMode::Stick);
     let stuck = if exact_stick {
         mw.iter().filter(|&&m| m == ContactMode::Stick).count()
     } else {
@@ -133,7 +152,7 @@ pub fn classify(t: &[f64], v: &[f64], modes: &[ContactMode], v0: f64, window_sta
     let mid = vw.len() / 2;
     let (a1, a2) = (half_range(&vw[..mid]), half_range(&vw[mid..]));
     let decay_ratio = if a1 > 0.0 { a2 / a1 } else { 0.0 };
-    let class = if stuck > 0 {
+    let class = if stuck > 0 || stick_events > 0 {
         Class::StickSlip
     } else if amplitude < AMP_TOL * v0.abs() || decay_ratio < DECAY_RATIO {
         Class::Steady
@@ -179,17 +198,31 @@ fn params_of(settings: &[(String, String)]) -> Result<GrinderParams, CliError> {
     Ok(stickslip_models::grinder::params_from_set(&mut set)?)
 }
 
+/// The samples of a run: only its classification window `[from, t_end]`, with
+/// spacing `MAX_DT` (to rounding) and between `MIN_WINDOW_SAMPLES` and
+/// `MAX_WINDOW_SAMPLES` samples.
+fn window_grid(from: f64, t_end: f64) -> Grid {
+    let wanted = ((t_end - from) / MAX_DT).round() + 1.0;
+    let n = if wanted.is_finite() {
+        (wanted as usize).clamp(MIN_WINDOW_SAMPLES, MAX_WINDOW_SAMPLES)
+    } else {
+        MAX_WINDOW_SAMPLES
+    };
+    Grid::Window { from, n }
+}
+
 fn run_job(job: &Job, method: &str, opts: &Options) -> Point {
     let p = &job.params;
     let window_start = job.window_start;
     let r = if job.phase == 2 { Ramp { t1: p.t1 }.value(window_start) } else { 0.0 };
-    let dt = MAX_DT.min(p.t_end * WINDOW / 2000.0);
-    let res = runner::run("grinder", &job.settings, method, opts.clone(), Grid::Spacing(dt), false);
+    let grid = window_grid(window_start, p.t_end);
+    let res = runner::run("grinder", &job.settings, method, opts.clone(), grid, false);
     let result = res.map_err(|e| e.line()).map(|run: RunOut| {
         let iv = run.sliding_velocity.unwrap_or(1);
         let v = run.component(iv);
-        let c = classify(&run.samples.t, &v, &run.modes, p.v0, window_start);
         let events = run.switches.iter().filter(|s| s.t >= window_start && s.to == ContactMode::Stick).count();
+        let exact = p.contact == ContactKind::Exact;
+        let c = classify(&run.samples.t, &v, &run.modes, p.v0, window_start, exact, events);
         (c, events, run.stats.steps, run.stats.rejected)
     });
     Point {
@@ -503,7 +536,13 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
                 s.push(("t_end".into(), fmt_num(t1 + CUT_SPAN)));
                 t1 + 0.5 * CUT_SPAN
             };
-            let params = params_of(&s)?;
+            let params = params_of(&s).map_err(|e| {
+                bad(format!(
+                    "the phase-{phase} run at v0 = {} m/s: {}",
+                    fmt_num(v0),
+                    e.line().trim_start_matches("error: ")
+                ))
+            })?;
             jobs.push(Job { phase, v0, settings: s, params, window_start });
         }
     }
@@ -583,7 +622,7 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
+    staging.commit(Some("manifest.json"))?;
 
     let mm = |v: Option<f64>| v.map_or_else(|| "none in the sweep".to_string(), |x| format!("{} mm/s", short(x * 1e3)));
     for c in &crit {
@@ -592,18 +631,24 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
             (Some(v), true) => format!("at or below {} (every run steady)", mm(Some(v))),
             (None, _) => "above the sweep (the fastest run is not steady)".to_string(),
         };
-        println!(
+        crate::outln!(
             "phase {}: critical velocity {measured}; linear theory {} (friction curve), {} (memory law)",
             c.phase,
             mm(c.linear_curve),
             mm(c.linear_memory)
-        );
+        )?;
     }
     if !failures.is_empty() {
-        eprintln!("warning: {} of {} runs failed (see critical_velocity.csv)", failures.len(), points.len());
+        crate::output::note(&format!(
+            "warning: {} of {} runs failed (see critical_velocity.csv)",
+            failures.len(),
+            points.len()
+        ));
     }
-    println!("critical-velocity: wrote critical_velocity.csv, .png, .svg and manifest.json to {}", args.out.display());
-    Ok(())
+    crate::outln!(
+        "critical-velocity: wrote critical_velocity.csv, .png, .svg and manifest.json to {}",
+        args.out.display()
+    )
 }
 
 #[cfg(test)]
@@ -616,20 +661,37 @@ mod tests {
         let slide = vec![ContactMode::SlipPlus; t.len()];
         let v0 = 1e-3;
         let steady: Vec<f64> = t.iter().map(|_| v0).collect();
-        assert_eq!(classify(&t, &steady, &slide, v0, 0.5).class, Class::Steady);
+        assert_eq!(classify(&t, &steady, &slide, v0, 0.5, true, 0).class, Class::Steady);
         let osc: Vec<f64> = t.iter().map(|&x| v0 * (1.0 + 0.5 * (300.0 * x).sin())).collect();
-        assert_eq!(classify(&t, &osc, &slide, v0, 0.5).class, Class::Oscillating);
+        assert_eq!(classify(&t, &osc, &slide, v0, 0.5, true, 0).class, Class::Oscillating);
         let decaying: Vec<f64> = t.iter().map(|&x| v0 * (1.0 + 0.5 * (-10.0 * x).exp() * (300.0 * x).sin())).collect();
-        assert_eq!(classify(&t, &decaying, &slide, v0, 0.5).class, Class::Steady);
+        assert_eq!(classify(&t, &decaying, &slide, v0, 0.5, true, 0).class, Class::Steady);
         let mut modes = slide.clone();
         let mut ss = osc.clone();
         for k in (0..t.len()).step_by(50) {
             modes[k] = ContactMode::Stick;
             ss[k] = 0.0;
         }
-        let c = classify(&t, &ss, &modes, v0, 0.5);
+        let c = classify(&t, &ss, &modes, v0, 0.5, true, 0);
         assert_eq!(c.class, Class::StickSlip);
         assert!(c.exact_stick && c.stick_fraction > 0.0);
+        // A stick event between two samples still makes the run stick-slip.
+        assert_eq!(classify(&t, &osc, &slide, v0, 0.5, true, 1).class, Class::StickSlip);
+    }
+
+    #[test]
+    fn the_window_grid_is_bounded_whatever_the_run_length() {
+        // `--v0 1e-9:2e-9:2` made runs of TRAVEL / v0 = 6e5 s sampled every 1e-4 s
+        // over the whole run: 6e9 samples, 48 GB.
+        let Grid::Window { from, n } = window_grid(3.6e5, 6e5) else { panic!("not a window") };
+        assert_eq!((from, n), (3.6e5, MAX_WINDOW_SAMPLES));
+        // The default sweep's shortest runs keep at least MIN_WINDOW_SAMPLES ...
+        let Grid::Window { n, .. } = window_grid(0.18, 0.3) else { panic!("not a window") };
+        assert_eq!(n, MIN_WINDOW_SAMPLES);
+        // ... and its longest (v0 = 1e-4: T = 6 s, window 2.4 s) a spacing of MAX_DT.
+        let Grid::Window { n, .. } = window_grid(3.6, 6.0) else { panic!("not a window") };
+        assert_eq!(n, 24_001);
+        assert_eq!(window_grid(0.0, f64::INFINITY).count(0.0, 1.0).unwrap(), MAX_WINDOW_SAMPLES);
     }
 
     #[test]

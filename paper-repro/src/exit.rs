@@ -1,6 +1,8 @@
 //! The CLI's error type and its exit codes: 2 for bad input (usage, unknown
 //! names, bad values), 1 for a failed run (solver failure, output that could not
-//! be written). Every error prints as one line.
+//! be written). Every error prints as one line. A closed standard output (the
+//! reader of a pipe went away, as `paper-repro list | head -c1`) is no error
+//! worth reporting: the command ends quietly with status 0, as ripgrep does.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -48,6 +50,9 @@ pub enum CliError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// Standard output could not be written (a full disk, a closed pipe).
+    #[error("cannot write to standard output: {0}")]
+    Stdout(std::io::Error),
     /// Output could not be serialised.
     #[error("cannot serialise output: {0}")]
     Json(#[from] serde_json::Error),
@@ -67,7 +72,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Usage(_) | Self::BadValue(_) | Self::Model(_) | Self::Setup(_) => EXIT_BAD_INPUT,
-            Self::Solver { .. } | Self::Io { .. } | Self::Json(_) => EXIT_FAILURE,
+            Self::Solver { .. } | Self::Io { .. } | Self::Stdout(_) | Self::Json(_) => EXIT_FAILURE,
         }
     }
 
@@ -80,10 +85,21 @@ impl CliError {
         format!("error: {msg}")
     }
 
-    /// Prints the line and returns the exit code.
+    /// Whether this is a write to a standard output whose reader has gone.
+    #[must_use]
+    pub fn is_closed_stdout(&self) -> bool {
+        matches!(self, Self::Stdout(e) if e.kind() == std::io::ErrorKind::BrokenPipe)
+    }
+
+    /// Prints the line (if stderr can take it: a failure to report is not
+    /// reported again) and returns the exit code; a closed stdout ends quietly
+    /// with status 0.
     #[must_use]
     pub fn report(&self) -> ExitCode {
-        eprintln!("{}", self.line());
+        if self.is_closed_stdout() {
+            return ExitCode::SUCCESS;
+        }
+        crate::output::note(&self.line());
         ExitCode::from(self.exit_code())
     }
 }
@@ -148,5 +164,14 @@ mod tests {
             t_reached: 3.0,
         };
         assert!(e.line().contains("reached t = 3e0"), "{}", e.line());
+    }
+
+    #[test]
+    fn stdout_errors_exit_one_except_a_closed_pipe() {
+        let full = CliError::Stdout(std::io::Error::from_raw_os_error(28));
+        assert_eq!(full.exit_code(), 1);
+        assert!(full.line().starts_with("error: cannot write to standard output"), "{}", full.line());
+        assert!(!full.is_closed_stdout());
+        assert!(CliError::Stdout(std::io::ErrorKind::BrokenPipe.into()).is_closed_stdout());
     }
 }

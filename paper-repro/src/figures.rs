@@ -12,7 +12,7 @@ use crate::exit::{bad, CliError};
 use crate::output::{fmt_num, Parameters, StatsOut};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
 use crate::runner::{self, command_line, Grid, RunOut};
-use crate::settings::{check_atol, check_rtol, parse_settings};
+use crate::settings::{check_atol, check_options_for, check_rtol, parse_settings};
 use crate::staging::Staging;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -284,8 +284,10 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     let atol = check_atol(args.atol)?;
     let method = args.method.as_deref().unwrap_or(DEFAULT_METHOD);
     let info = registry::method_info(method).map_err(CliError::Setup)?;
-    // Build both instances first so that bad keys, values and methods are refused
-    // before the output directory is touched.
+    let opts = Options::new(rtol, atol);
+    // Build both instances first so that bad keys, values, methods, tolerances and
+    // run lengths (samples every SAMPLE_DT) are refused before the output
+    // directory is touched.
     let settings = |phase: &str, t_end: &str| -> Vec<(String, String)> {
         let mut s = vec![("phase".to_string(), phase.to_string()), ("t_end".to_string(), t_end.to_string())];
         s.extend(user.iter().cloned());
@@ -297,10 +299,11 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
         let inst = stickslip_models::build_model("grinder", s)?;
         let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
         runner::check_method_for(info.name, "grinder (phase 2, formulation=dae)", is_dae)?;
+        check_options_for(&opts, inst.name, &inst.y0)?;
+        Grid::Spacing(SAMPLE_DT).count(inst.t0, inst.t_end)?;
     }
     let mut staging = Staging::new(&args.out)?;
 
-    let opts = Options::new(rtol, atol);
     let t_int = Instant::now();
     let r1 = runner::run("grinder", &s1, info.name, opts.clone(), Grid::Spacing(SAMPLE_DT), true)?;
     let r2 = runner::run("grinder", &s2, info.name, opts, Grid::Spacing(SAMPLE_DT), true)?;
@@ -391,16 +394,15 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
-    println!(
+    staging.commit(Some("manifest.json"))?;
+    crate::outln!(
         "figures: wrote fig5..fig8 (.png, .svg, .csv) and manifest.json to {} (method {}, rtol {}, {} + {} samples)",
         args.out.display(),
         info.name,
         fmt_num(rtol),
         r1.samples.len(),
         r2.samples.len()
-    );
-    Ok(())
+    )
 }
 
 fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a RunOut, timing: bool) -> RunManifest<'a> {

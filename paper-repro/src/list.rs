@@ -2,7 +2,7 @@
 
 use crate::cli::ListArgs;
 use crate::exit::CliError;
-use crate::output::{fmt_num, print_json};
+use crate::output::{fmt_num, out, print_json};
 use serde::Serialize;
 use stickslip_models::{model_names, model_params, ParamSpec, ParamValue};
 use stickslip_solvers::registry;
@@ -55,41 +55,57 @@ fn value(v: &ParamValue) -> String {
     }
 }
 
+fn admissible(p: &ParamSpec) -> String {
+    match &p.range {
+        Some(r) => format!("in {}", r.describe()),
+        None => String::new(),
+    }
+}
+
 /// Runs `list`.
 ///
 /// # Errors
-/// Only if the catalog is inconsistent (a listed model without parameters).
+/// A failed write to stdout, or an inconsistent catalog (a listed model without
+/// parameters).
 pub fn run(args: &ListArgs) -> Result<(), CliError> {
     let l = listing()?;
     if args.json {
         return print_json(&l);
     }
-    println!("models (paper-repro simulate --model NAME [--set key=value]...):");
+    let mut o = String::new();
+    o.push_str("models (paper-repro simulate --model NAME [--set key=value]...):\n");
     for m in &l.models {
-        println!("  {:<18} {}", m.name, m.summary);
+        o.push_str(&format!("  {:<18} {}\n", m.name, m.summary));
         if m.parameters.is_empty() {
-            println!("      (no parameters)");
+            o.push_str("      (no parameters)\n");
         }
         let kw = m.parameters.iter().map(|p| p.key.len()).max().unwrap_or(0);
         let dw = m.parameters.iter().map(|p| value(&p.default).len()).max().unwrap_or(0);
         let uw = m.parameters.iter().map(|p| p.unit.len()).max().unwrap_or(0);
+        let rw = m.parameters.iter().map(|p| admissible(p).len()).max().unwrap_or(0);
         for p in &m.parameters {
-            println!("      {:<kw$}  {:<dw$}  {:<uw$}  {}", p.key, value(&p.default), p.unit, p.doc);
+            o.push_str(&format!(
+                "      {:<kw$}  {:<dw$}  {:<uw$}  {:<rw$}  {}\n",
+                p.key,
+                value(&p.default),
+                p.unit,
+                admissible(p),
+                p.doc
+            ));
         }
     }
-    println!();
-    println!("methods (paper-repro simulate --method NAME):");
-    println!("  {:<18} {:<12} {:>5} {:>5} {:>4}  summary", "name", "family", "order", "dense", "dae");
+    o.push_str("\nmethods (paper-repro simulate --method NAME):\n");
+    o.push_str(&format!("  {:<18} {:<12} {:>5} {:>5} {:>4}  summary\n", "name", "family", "order", "dense", "dae"));
     for m in &l.methods {
-        println!(
-            "  {:<18} {:<12} {:>5} {:>5} {:>4}  {}",
+        o.push_str(&format!(
+            "  {:<18} {:<12} {:>5} {:>5} {:>4}  {}\n",
             m.name,
             m.family,
             m.order,
             m.dense_order,
             if m.dae { "yes" } else { "no" },
             m.summary
-        );
+        ));
     }
-    Ok(())
+    out(&o)
 }

@@ -1,7 +1,8 @@
 //! `paper-repro`: the stickslip command line (DESIGN section 6).
 //!
 //! Exit status: 0 on success (and for `--help`/`--version`), 2 for bad input,
-//! 1 for a failed run; every error is one `error:` line on stderr.
+//! 1 for a failed run; every error is one `error:` line on stderr. A standard
+//! output closed by its reader ends the command quietly with status 0.
 
 mod cli;
 mod critical;
@@ -25,8 +26,10 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {
             // --help and --version.
-            print!("{}", e.render());
-            return ExitCode::SUCCESS;
+            return match output::out(&e.render().to_string()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => e.report(),
+            };
         }
         Err(e) => return exit::from_clap(&e).report(),
     };

@@ -1,11 +1,17 @@
-//! Writers: the `simulate --json` object (DESIGN section 6) and CSV samples.
-//! Numbers are written as the shortest decimal that reads back to the same
-//! `f64`, so output is exact and deterministic.
+//! Writers: standard output and error, the `simulate --json` object (DESIGN
+//! section 6) and CSV samples. Numbers are written as the shortest decimal that
+//! reads back to the same `f64`, so output is exact and deterministic.
+//!
+//! Everything on stdout goes through [`out`], which reports a failed write as
+//! [`CliError::Stdout`] instead of panicking as `println!` does.
 
-use crate::exit::CliError;
+use crate::exit::{bad, CliError};
+use crate::staging::Staging;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
-use std::path::Path;
+use std::ffi::OsString;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use stickslip_models::ParamValue;
 use stickslip_solvers::{Stats, Trajectory};
 
@@ -130,14 +136,37 @@ pub struct SummaryOut {
     pub v_max: Option<f64>,
 }
 
+/// Writes `text` to stdout and flushes it.
+///
+/// # Errors
+/// [`CliError::Stdout`] (a closed pipe among them, which ends the command quietly).
+pub fn out(text: &str) -> Result<(), CliError> {
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes()).and_then(|()| o.flush()).map_err(CliError::Stdout)
+}
+
+/// `println!` through [`out`]: evaluates to `Result<(), CliError>`.
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::output::out(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// Writes one line to stderr; a failure is ignored (there is nowhere left to
+/// report it, and a diagnostic must not turn into a panic).
+pub fn note(line: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
 /// Prints `report` as one JSON line on stdout.
 ///
 /// # Errors
-/// Serialisation failure (not expected).
+/// A failed write to stdout; serialisation failure (not expected).
 pub fn print_json<T: Serialize>(report: &T) -> Result<(), CliError> {
-    let s = serde_json::to_string(report)?;
-    println!("{s}");
-    Ok(())
+    let mut s = serde_json::to_string(report)?;
+    s.push('\n');
+    out(&s)
 }
 
 /// Shortest round-trip decimal of `x`: plain notation for moderate magnitudes,
@@ -152,26 +181,119 @@ pub fn fmt_num(x: f64) -> String {
     }
 }
 
-/// Writes `traj` to `path` as CSV with header `t,<names>`.
-///
-/// # Errors
-/// [`CliError::Io`] if the file cannot be created or written.
-pub fn write_csv(path: &Path, names: &[String], traj: &Trajectory) -> Result<(), CliError> {
-    let io = |source: std::io::Error| CliError::Io { path: path.to_path_buf(), source };
-    let csv_err = |e: csv::Error| io(std::io::Error::other(e.to_string()));
-    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+/// Where `simulate --csv FILE` writes, prepared before the run so that a path
+/// that cannot be written is refused (exit 2) before any work.
+#[derive(Debug)]
+pub enum CsvOut {
+    /// A regular file (existing or not): written into a staging directory beside
+    /// it and renamed over it, so a failure leaves an existing file as it was. A
+    /// symbolic link is followed, and the file it points to is replaced.
+    Staged {
+        /// The staging directory, in the file's directory.
+        staging: Staging,
+        /// The file's name in that directory.
+        name: String,
+        /// The path as given (for messages).
+        shown: PathBuf,
+    },
+    /// A device, FIFO or socket (`/dev/stdout`, a named pipe): written in place;
+    /// there is no file to protect, and renaming over it would replace it.
+    InPlace(PathBuf),
+}
+
+impl CsvOut {
+    /// Checks `path` and prepares the write.
+    ///
+    /// # Errors
+    /// Bad input: an empty path, a directory, a missing directory, a dangling
+    /// symbolic link, a name that is not UTF-8 or that the directory cannot take.
+    pub fn prepare(path: &Path) -> Result<Self, CliError> {
+        let refuse = |why: &str| bad(format!("--csv {}: {why}", path.display()));
+        if path.as_os_str().is_empty() {
+            return Err(bad("--csv: the file name must not be empty"));
+        }
+        let (dir, name) = match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => return Err(refuse("is a directory")),
+            Ok(m) if m.is_file() => {
+                let real = std::fs::canonicalize(path).map_err(|e| refuse(&e.to_string()))?;
+                let dir = real.parent().map(Path::to_path_buf).ok_or_else(|| refuse("has no directory"))?;
+                (dir, real.file_name().map(OsString::from))
+            }
+            Ok(_) => return Ok(Self::InPlace(path.to_path_buf())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                if std::fs::symlink_metadata(path).is_ok() {
+                    return Err(refuse("is a symbolic link to nothing"));
+                }
+                if ends_with_separator(path) {
+                    return Err(refuse("names a directory"));
+                }
+                let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                if !dir.is_dir() {
+                    return Err(refuse(&format!("directory {} does not exist", dir.display())));
+                }
+                (dir.to_path_buf(), path.file_name().map(OsString::from))
+            }
+            Err(e) => return Err(refuse(&e.to_string())),
+        };
+        let name = name.ok_or_else(|| refuse("does not name a file"))?;
+        let name = name.into_string().map_err(|_| refuse("the file name is not valid UTF-8"))?;
+        Ok(Self::Staged { staging: Staging::beside(&dir)?, name, shown: path.to_path_buf() })
+    }
+
+    /// Writes `traj` as CSV with header `t,<names>` and puts it in place.
+    ///
+    /// # Errors
+    /// [`CliError::Io`] if the file cannot be written; nothing is left behind.
+    pub fn write(self, names: &[String], traj: &Trajectory) -> Result<(), CliError> {
+        match self {
+            Self::Staged { mut staging, name, shown } => {
+                let mut f = staging.create(&name)?;
+                write_rows(&mut f, names, traj).map_err(|source| CliError::Io { path: shown.clone(), source })?;
+                f.finish().map_err(|e| match e {
+                    CliError::Io { source, .. } => CliError::Io { path: shown.clone(), source },
+                    other => other,
+                })?;
+                staging.commit(None)
+            }
+            Self::InPlace(path) => {
+                let io = |source: std::io::Error| CliError::Io { path: path.clone(), source };
+                let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io)?);
+                write_rows(&mut w, names, traj).and_then(|()| w.flush()).map_err(io)
+            }
+        }
+    }
+}
+
+#[cfg(unix)]
+fn ends_with_separator(path: &Path) -> bool {
+    use std::os::unix::ffi::OsStrExt;
+    path.as_os_str().as_bytes().ends_with(b"/")
+}
+
+#[cfg(not(unix))]
+fn ends_with_separator(path: &Path) -> bool {
+    path.to_string_lossy().ends_with(['/', '\\'])
+}
+
+/// The CSV text of `traj`, header `t,<names>`, to `w`.
+fn write_rows(w: &mut impl Write, names: &[String], traj: &Trajectory) -> std::io::Result<()> {
+    let mut csv = csv::Writer::from_writer(w);
+    let err = |e: csv::Error| match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    };
     let mut header = Vec::with_capacity(names.len() + 1);
     header.push("t");
     header.extend(names.iter().map(String::as_str));
-    w.write_record(&header).map_err(csv_err)?;
+    csv.write_record(&header).map_err(err)?;
     let mut row: Vec<String> = Vec::with_capacity(names.len() + 1);
     for i in 0..traj.len() {
         row.clear();
         row.push(fmt_num(traj.t[i]));
         row.extend(traj.state(i).iter().map(|&v| fmt_num(v)));
-        w.write_record(&row).map_err(csv_err)?;
+        csv.write_record(&row).map_err(err)?;
     }
-    w.flush().map_err(io)
+    csv.flush()
 }
 
 #[cfg(test)]

@@ -3,6 +3,8 @@
 //! and `work-precision`.
 
 use crate::exit::{bad, CliError};
+use crate::output::fmt_num;
+use crate::settings::{check_options_for, MAX_SAMPLES};
 use std::time::Instant;
 use stickslip_models::{build_model, ContactMode, ParamValue};
 use stickslip_solvers::{registry, run_hybrid, HybridOptions, ModeSwitch, Options, Stats, Trajectory};
@@ -70,17 +72,55 @@ pub enum Grid {
     Count(usize),
     /// Spacing `dt` from `t0` (the last point exactly `t_end`).
     Spacing(f64),
+    /// `n` equally spaced points from `from` to `t_end` (a window at the end of
+    /// the run: memory independent of the run's length).
+    Window {
+        /// First sample time.
+        from: f64,
+        /// Number of samples.
+        n: usize,
+    },
 }
 
 impl Grid {
-    /// The times.
-    #[must_use]
-    pub fn times(self, t0: f64, t_end: f64) -> Vec<f64> {
+    /// The number of samples on `[t0, t_end]`.
+    ///
+    /// # Errors
+    /// Bad input: more than [`MAX_SAMPLES`] (a run length set by the user with a
+    /// fixed spacing could ask for billions).
+    pub fn count(self, t0: f64, t_end: f64) -> Result<usize, CliError> {
         let n = match self {
-            Grid::Count(n) => n.max(2),
-            Grid::Spacing(dt) => (((t_end - t0) / dt).round() as usize + 1).max(2),
+            Grid::Count(n) | Grid::Window { n, .. } => n.max(2),
+            Grid::Spacing(dt) => {
+                let n = ((t_end - t0) / dt).round() + 1.0;
+                if !(n <= MAX_SAMPLES as f64) {
+                    return Err(bad(format!(
+                        "a run from {} to {} s sampled every {} s needs {n:e} samples, more than {MAX_SAMPLES}",
+                        fmt_num(t0),
+                        fmt_num(t_end),
+                        fmt_num(dt)
+                    )));
+                }
+                (n as usize).max(2)
+            }
         };
-        stickslip_solvers::integrate::sample_times(t0, t_end, n)
+        if n > MAX_SAMPLES {
+            return Err(bad(format!("{n} samples requested, more than {MAX_SAMPLES}")));
+        }
+        Ok(n)
+    }
+
+    /// The times.
+    ///
+    /// # Errors
+    /// As [`count`](Grid::count).
+    pub fn times(self, t0: f64, t_end: f64) -> Result<Vec<f64>, CliError> {
+        let n = self.count(t0, t_end)?;
+        let from = match self {
+            Grid::Window { from, .. } => from.clamp(t0, t_end),
+            _ => t0,
+        };
+        Ok(stickslip_solvers::integrate::sample_times(from, t_end, n))
     }
 }
 
@@ -118,7 +158,8 @@ pub fn run(
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     let info = check_method_for(method, inst.name, is_dae)?;
     let (t0, t_end) = (inst.t0, inst.t_end);
-    let times = grid.times(t0, t_end);
+    let times = grid.times(t0, t_end)?;
+    check_options_for(&opts, inst.name, &inst.y0)?;
     let start = Instant::now();
     let mut stepper = registry::build(info.name, inst.problem, t0, &inst.y0, opts).map_err(CliError::Setup)?;
     let hopts = HybridOptions { sample_switches, ..HybridOptions::default() };
@@ -145,17 +186,57 @@ pub fn run(
     })
 }
 
-/// The command line, for manifests (arguments joined by spaces, quoted where needed).
+/// The command line, for manifests: arguments joined by spaces, quoted where
+/// needed; an argument that is not UTF-8 (a path, say) is written in the shell's
+/// `$'...'` quoting with its bytes as `\xNN` escapes, so that the line still
+/// reproduces the run.
 #[must_use]
 pub fn command_line() -> String {
-    std::env::args()
-        .map(|a| {
-            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || c == '"' || c == '\'') {
-                format!("{a:?}")
-            } else {
-                a
+    std::env::args_os().map(|a| shell_word(&a)).collect::<Vec<_>>().join(" ")
+}
+
+fn shell_word(a: &std::ffi::OsStr) -> String {
+    match a.to_str() {
+        Some(s) if s.is_empty() || s.contains(|c: char| c.is_whitespace() || c == '"' || c == '\'') => format!("{s:?}"),
+        Some(s) => s.to_string(),
+        None => {
+            let mut w = String::from("$'");
+            for chunk in a.as_encoded_bytes().utf8_chunks() {
+                for c in chunk.valid().chars() {
+                    match c {
+                        '\'' | '\\' => {
+                            w.push('\\');
+                            w.push(c);
+                        }
+                        c if c.is_control() => {
+                            for b in c.encode_utf8(&mut [0; 4]).bytes() {
+                                w.push_str(&format!("\\x{b:02x}"));
+                            }
+                        }
+                        c => w.push(c),
+                    }
+                }
+                for b in chunk.invalid() {
+                    w.push_str(&format!("\\x{b:02x}"));
+                }
             }
-        })
-        .collect::<Vec<_>>()
-        .join(" ")
+            w.push('\'');
+            w
+        }
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+    use std::os::unix::ffi::OsStrExt;
+
+    #[test]
+    fn words_are_quoted_for_the_shell() {
+        assert_eq!(shell_word(std::ffi::OsStr::new("--out")), "--out");
+        assert_eq!(shell_word(std::ffi::OsStr::new("a b")), "\"a b\"");
+        // `figures --out $'/tmp/\xff\xfe'` panicked in `std::env::args`.
+        let raw = std::ffi::OsStr::from_bytes(b"/tmp/\xff\xfe'x");
+        assert_eq!(shell_word(raw), "$'/tmp/\\xff\\xfe\\'x'");
+    }
 }

@@ -1,9 +1,49 @@
 //! Parsing and checking of command-line values: `--set key=value`, tolerances,
-//! end time, sample counts and `FROM:TO:N` ranges. Models check their own
-//! parameter values; this module checks the syntax and the solver settings.
+//! end time, sizes and `FROM:TO:N` ranges. Models check their own parameter
+//! values and `Options` its tolerance rules; this module checks the syntax and
+//! the sizes, and gives every value the same treatment: surrounding whitespace is
+//! ignored in numbers, names and `key=value` settings alike (paths are taken as
+//! given, since a file name may begin or end with a space).
 
 use crate::exit::{bad, CliError};
 use crate::output::fmt_num;
+use stickslip_solvers::{Options, SolverError};
+
+/// Largest `--samples`: a million samples of the largest model (9 columns) are
+/// 72 MB in memory and some 200 MB of CSV; more is no plot or table anyone reads,
+/// and `--samples 1e9` aborted on allocation.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// Largest number of runs in a `FROM:TO:N` sweep (per phase).
+pub const MAX_SWEEP: usize = 10_000;
+/// Largest `--repeats`: the median of 100 measurements is as stable as timing on
+/// a shared machine gets, and each costs at least 0.05 s per point.
+pub const MAX_REPEATS: usize = 100;
+/// Smallest `--repeats` (a median of fewer says nothing about spread).
+pub const MIN_REPEATS: usize = 3;
+
+/// A number option (clap value parser): surrounding whitespace ignored.
+///
+/// # Errors
+/// The reason, for clap to report.
+pub fn number(s: &str) -> Result<f64, String> {
+    s.trim().parse().map_err(|_| format!("'{s}' is not a number"))
+}
+
+/// A whole-number option (clap value parser): surrounding whitespace ignored.
+///
+/// # Errors
+/// The reason, for clap to report.
+pub fn integer(s: &str) -> Result<i64, String> {
+    s.trim().parse().map_err(|_| format!("'{s}' is not a whole number in the range of a 64-bit integer"))
+}
+
+/// A name option (model, method; clap value parser): surrounding whitespace ignored.
+///
+/// # Errors
+/// Never; the signature is clap's.
+pub fn name(s: &str) -> Result<String, String> {
+    Ok(s.trim().to_string())
+}
 
 /// Splits each `key=value` at its first `=`; keys are trimmed and must not be empty.
 ///
@@ -24,28 +64,38 @@ pub fn parse_settings(raw: &[String]) -> Result<Vec<(String, String)>, CliError>
         .collect()
 }
 
-/// Relative tolerance: finite and > 0.
+fn option_message(e: SolverError) -> String {
+    match e {
+        SolverError::InvalidOption(m) => m,
+        other => other.to_string(),
+    }
+}
+
+/// Relative tolerance: the rule of [`Options::check_rtol`].
 ///
 /// # Errors
 /// [`CliError::BadValue`].
 pub fn check_rtol(rtol: f64) -> Result<f64, CliError> {
-    if rtol.is_finite() && rtol > 0.0 {
-        Ok(rtol)
-    } else {
-        Err(bad(format!("--rtol must be finite and > 0, got {}", fmt_num(rtol))))
-    }
+    Options::check_rtol(rtol).map_err(|e| bad(format!("--rtol: {}", option_message(e))))?;
+    Ok(rtol)
 }
 
-/// Absolute tolerance: finite and >= 0.
+/// Absolute tolerance: the rule of [`Options::check_atol`].
 ///
 /// # Errors
 /// [`CliError::BadValue`].
 pub fn check_atol(atol: f64) -> Result<f64, CliError> {
-    if atol.is_finite() && atol >= 0.0 {
-        Ok(atol)
-    } else {
-        Err(bad(format!("--atol must be finite and >= 0, got {}", fmt_num(atol))))
-    }
+    Options::check_atol(atol).map_err(|e| bad(format!("--atol: {}", option_message(e))))?;
+    Ok(atol)
+}
+
+/// `opts` checked for the initial state `y0` of the model it will run
+/// ([`Options::validate_for_state`]), as bad input.
+///
+/// # Errors
+/// [`CliError::BadValue`] naming the model.
+pub fn check_options_for(opts: &Options, model: &str, y0: &[f64]) -> Result<(), CliError> {
+    opts.validate_for_state(y0).map_err(|e| bad(format!("{model}: {}", option_message(e))))
 }
 
 /// End time: finite, > 0 and after the model's initial time `t0`.
@@ -62,14 +112,14 @@ pub fn check_t_end(t_end: f64, t0: f64) -> Result<f64, CliError> {
     Ok(t_end)
 }
 
-/// Number of samples: at least 2.
+/// Number of samples: 2 to [`MAX_SAMPLES`].
 ///
 /// # Errors
 /// [`CliError::BadValue`].
 pub fn check_samples(samples: i64) -> Result<usize, CliError> {
     match usize::try_from(samples) {
-        Ok(n) if n >= 2 => Ok(n),
-        _ => Err(bad(format!("--samples must be at least 2, got {samples}"))),
+        Ok(n) if (2..=MAX_SAMPLES).contains(&n) => Ok(n),
+        _ => Err(bad(format!("--samples must be between 2 and {MAX_SAMPLES}, got {samples}"))),
     }
 }
 
@@ -84,6 +134,17 @@ pub fn check_max_steps(n: i64) -> Result<usize, CliError> {
     }
 }
 
+/// Timed measurements per point: [`MIN_REPEATS`] to [`MAX_REPEATS`].
+///
+/// # Errors
+/// [`CliError::BadValue`].
+pub fn check_repeats(n: i64) -> Result<usize, CliError> {
+    match usize::try_from(n) {
+        Ok(n) if (MIN_REPEATS..=MAX_REPEATS).contains(&n) => Ok(n),
+        _ => Err(bad(format!("--repeats must be between {MIN_REPEATS} and {MAX_REPEATS}, got {n}"))),
+    }
+}
+
 /// A sweep `FROM:TO:N`: `N` equally spaced values from `FROM` to `TO` inclusive.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sweep {
@@ -95,7 +156,7 @@ pub struct Sweep {
     pub n: usize,
 }
 
-/// Parses `FROM:TO:N` with `0 < FROM < TO` finite and `N >= 2`.
+/// Parses `FROM:TO:N` with `0 < FROM < TO` finite and `2 <= N <= MAX_SWEEP`.
 ///
 /// # Errors
 /// [`CliError::BadValue`].
@@ -111,8 +172,8 @@ pub fn parse_sweep(what: &str, s: &str) -> Result<Sweep, CliError> {
     if !(from.is_finite() && to.is_finite() && from > 0.0 && to > from) {
         return Err(err("need 0 < FROM < TO"));
     }
-    if n < 2 {
-        return Err(err("N must be at least 2"));
+    if !(2..=MAX_SWEEP).contains(&n) {
+        return Err(err(&format!("N must be between 2 and {MAX_SWEEP}")));
     }
     Ok(Sweep { from, to, n })
 }
@@ -151,12 +212,36 @@ mod tests {
         assert!(check_samples(1).is_err());
         assert!(check_samples(-3).is_err());
         assert_eq!(check_samples(2).unwrap(), 2);
+        // `--samples 1000000000` and `i64::MAX` aborted on allocation.
+        assert_eq!(check_samples(MAX_SAMPLES as i64).unwrap(), MAX_SAMPLES);
+        assert!(check_samples(MAX_SAMPLES as i64 + 1).is_err());
+        assert!(check_samples(i64::MAX).is_err());
+        // `--repeats i64::MAX` panicked on a capacity overflow.
+        assert!(check_repeats(i64::MAX).is_err());
+        assert!(check_repeats(2).is_err());
+        assert_eq!(check_repeats(3).unwrap(), 3);
+        // The tolerance rules are those of `Options`: rtol <= 0.1.
+        assert!(check_rtol(5.0).is_err());
+        assert!(check_rtol(0.1).is_ok());
+    }
+
+    #[test]
+    fn values_are_trimmed_alike() {
+        assert_eq!(number(" 1e-6 ").unwrap(), 1e-6);
+        assert_eq!(integer("\t11 ").unwrap(), 11);
+        assert_eq!(name(" rober ").unwrap(), "rober");
+        assert!(number("1e-6x").is_err());
+        assert!(integer("9223372036854775808").is_err());
+        assert_eq!(parse_settings(&s(&[" f0 = 1200 "])).unwrap()[0], ("f0".into(), "1200".into()));
+        assert_eq!(parse_sweep("--v0", " 1e-4 : 2e-3 : 3 ").unwrap().n, 3);
     }
 
     #[test]
     fn sweeps() {
         assert_eq!(parse_sweep("--v0", "1e-4:2e-3:20").unwrap(), Sweep { from: 1e-4, to: 2e-3, n: 20 });
-        for bad in ["1:2", "a:2:3", "2:1:3", "0:1:3", "1:2:1", "1:2:x", "1:2:3:4"] {
+        for bad in
+            ["1:2", "a:2:3", "2:1:3", "0:1:3", "1:2:1", "1:2:x", "1:2:3:4", "1:2:10001", "1:2:99999999999999999999"]
+        {
             assert!(parse_sweep("--v0", bad).is_err(), "{bad}");
         }
     }

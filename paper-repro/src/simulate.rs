@@ -2,8 +2,10 @@
 
 use crate::cli::SimulateArgs;
 use crate::exit::{bad, CliError};
-use crate::output::{fmt_num, print_json, write_csv, EventOut, Parameters, SimulateReport, StatsOut, SummaryOut};
-use crate::settings::{check_atol, check_max_steps, check_rtol, check_samples, check_t_end, parse_settings};
+use crate::output::{fmt_num, print_json, CsvOut, EventOut, Parameters, SimulateReport, StatsOut, SummaryOut};
+use crate::settings::{
+    check_atol, check_max_steps, check_options_for, check_rtol, check_samples, check_t_end, parse_settings,
+};
 use std::path::Path;
 use std::time::Instant;
 use stickslip_models::contact::cycle_summary;
@@ -48,9 +50,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             info.name, inst.name
         )));
     }
-    if let Some(path) = &args.csv {
-        check_writable(path)?;
-    }
+    check_options_for(&opts, inst.name, &inst.y0)?;
+    let csv = args.csv.as_deref().map(CsvOut::prepare).transpose()?;
 
     let model_name = inst.name;
     let (t0, y0) = (inst.t0, inst.y0);
@@ -76,8 +77,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let traj: Option<Trajectory> = args.csv.is_some().then(|| run.samples.clone());
     let wall_s = start.elapsed().as_secs_f64();
 
-    if let (Some(path), Some(traj)) = (&args.csv, &traj) {
-        write_csv(path, &state_names, traj)?;
+    if let (Some(csv), Some(traj)) = (csv, &traj) {
+        csv.write(&state_names, traj)?;
     }
     let final_state = stepper.y();
     let accuracy = reference.as_ref().and_then(|r| scd(final_state, &r.y));
@@ -119,27 +120,17 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     if args.json {
         print_json(&report)
     } else {
-        print_human(&report, info, args.csv.as_deref().zip(traj.as_ref().map(Trajectory::len)));
-        Ok(())
+        print_human(&report, info, args.csv.as_deref().zip(traj.as_ref().map(Trajectory::len)))
     }
 }
 
-/// Refuses (as bad input) a CSV path whose directory does not exist, before any work.
-fn check_writable(path: &Path) -> Result<(), CliError> {
-    if path.is_dir() {
-        return Err(bad(format!("--csv {}: is a directory", path.display())));
-    }
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    if dir.is_dir() {
-        Ok(())
-    } else {
-        Err(bad(format!("--csv {}: directory {} does not exist", path.display(), dir.display())))
-    }
-}
-
-fn print_human(r: &SimulateReport<'_>, info: &registry::MethodInfo, csv: Option<(&Path, usize)>) {
-    println!("model      {} on [{}, {}] s", r.model, fmt_num(r.t0), fmt_num(r.t_end));
-    println!(
+fn print_human(
+    r: &SimulateReport<'_>,
+    info: &registry::MethodInfo,
+    csv: Option<(&Path, usize)>,
+) -> Result<(), CliError> {
+    crate::outln!("model      {} on [{}, {}] s", r.model, fmt_num(r.t0), fmt_num(r.t_end))?;
+    crate::outln!(
         "method     {} ({}, order {}, dense order {}), rtol {}, atol {}",
         r.method,
         info.family,
@@ -147,7 +138,7 @@ fn print_human(r: &SimulateReport<'_>, info: &registry::MethodInfo, csv: Option<
         info.dense_order,
         fmt_num(r.rtol),
         fmt_num(r.atol)
-    );
+    )?;
     let params: Vec<String> = r
         .parameters
         .0
@@ -157,26 +148,31 @@ fn print_human(r: &SimulateReport<'_>, info: &registry::MethodInfo, csv: Option<
             ParamValue::Text(t) => format!("{k}={t}"),
         })
         .collect();
-    println!("parameters {}", if params.is_empty() { "(none)".to_string() } else { params.join(" ") });
-    println!("final state at t = {}:", fmt_num(r.t_end));
+    crate::outln!("parameters {}", if params.is_empty() { "(none)".to_string() } else { params.join(" ") })?;
+    crate::outln!("final state at t = {}:", fmt_num(r.t_end))?;
     let w = r.state_names.iter().map(String::len).max().unwrap_or(1);
     for (name, v) in r.state_names.iter().zip(r.final_state) {
-        println!("  {name:<w$} = {}", fmt_num(*v));
+        crate::outln!("  {name:<w$} = {}", fmt_num(*v))?;
     }
     let s = &r.stats;
-    println!(
+    crate::outln!(
         "work       {} steps ({} rejected), {} rhs, {} jac, {} lu, {} solves",
-        s.steps, s.rejected, s.rhs_evals, s.jac_evals, s.lu_decomps, s.linear_solves
-    );
+        s.steps,
+        s.rejected,
+        s.rhs_evals,
+        s.jac_evals,
+        s.lu_decomps,
+        s.linear_solves
+    )?;
     match (r.reference_max_rel_error, r.reference_source) {
         (Some(e), Some(src)) => {
             let scd = r.reference_scd.map_or_else(|| "exact".to_string(), |d| format!("{d:.2}"));
-            println!("accuracy   scd {scd} (max rel error {e:.3e}) against {src}");
+            crate::outln!("accuracy   scd {scd} (max rel error {e:.3e}) against {src}")?;
         }
-        _ => println!("accuracy   no reference for this model and end time"),
+        _ => crate::outln!("accuracy   no reference for this model and end time")?,
     }
     if let Some((path, n)) = csv {
-        println!("csv        {n} samples written to {}", path.display());
+        crate::outln!("csv        {n} samples written to {}", path.display())?;
     }
-    println!("wall time  {:.4} s", r.wall_s);
+    crate::outln!("wall time  {:.4} s", r.wall_s)
 }

@@ -25,7 +25,7 @@ use crate::exit::{bad, CliError};
 use crate::output::{fmt_num, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style};
 use crate::runner::{self, command_line, Grid, RunOut};
-use crate::settings::{check_rtol, parse_settings};
+use crate::settings::{check_repeats, check_rtol, parse_settings};
 use crate::simulate::scd;
 use crate::staging::Staging;
 use serde::Serialize;
@@ -405,10 +405,7 @@ fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
 pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let settings = parse_settings(&args.set)?;
     let inst = build_model(&args.model, &settings)?;
-    let repeats = usize::try_from(args.repeats)
-        .ok()
-        .filter(|&n| n >= 3)
-        .ok_or_else(|| bad(format!("--repeats must be at least 3, got {}", args.repeats)))?;
+    let repeats = check_repeats(args.repeats)?;
     let mut rtols = if args.rtols.is_empty() { DEFAULT_RTOLS.to_vec() } else { args.rtols.clone() };
     for &r in &rtols {
         check_rtol(r)?;
@@ -447,7 +444,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let scale = atol_scale(model);
     let mut staging = Staging::new(&args.out)?;
     for s in &skipped {
-        eprintln!("note: skipping {}: {}", s.method, s.reason);
+        crate::output::note(&format!("note: skipping {}: {}", s.method, s.reason));
     }
 
     // A published reference holds at the default end time only.
@@ -486,7 +483,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
                 Ok(r) => r,
                 Err(e) => {
                     let line = e.line();
-                    eprintln!("note: {m} at rtol {}: {}", fmt_num(rtol), line.trim_start_matches("error: "));
+                    crate::output::note(&format!(
+                        "note: {m} at rtol {}: {}",
+                        fmt_num(rtol),
+                        line.trim_start_matches("error: ")
+                    ));
                     failures.push(format!("{m} rtol {}: {}", fmt_num(rtol), line.trim_start_matches("error: ")));
                     continue;
                 }
@@ -572,17 +573,16 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
-    print!("{}", matched_table(model, &matched, &methods));
-    println!(
+    staging.commit(Some("manifest.json"))?;
+    crate::output::out(&matched_table(model, &matched, &methods))?;
+    crate::outln!(
         "work-precision: {model}, {} methods x {} tolerances, {} rows; wrote work_precision.csv, .png, .svg, \
          matched_accuracy.csv and manifest.json to {}",
         methods.len(),
         rtols.len(),
         rows.len(),
         args.out.display()
-    );
-    Ok(())
+    )
 }
 
 #[cfg(test)]

@@ -395,3 +395,257 @@ fn grinder_memory_law_modes_and_smooth_variant() {
     assert_eq!(v["parameters"]["contact"], "smooth");
     assert_bad_input(&["simulate", "--model", "grinder", "--method", "rodas5p", "--set", "contact=sticky"]);
 }
+
+// ---- Issue 11: panics, aborts, lost output. Each of these failed on the main
+// of 2026-12-17 (the status or the effect named in its comment).
+
+/// A scratch directory's entries (names only).
+fn entries(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn parameters_that_panicked_or_overflowed_are_refused_up_front() {
+    let g = |extra: &[&str]| {
+        let mut a = vec!["simulate", "--model", "grinder", "--method", "rodas5p", "--set", "phase=2", "--t-end", "0.3"];
+        a.extend_from_slice(extra);
+        assert_bad_input(&a)
+    };
+    // Was a panic in phase2.rs ("min > max, or either was NaN"), exit 101.
+    assert!(g(&["--set", "cut_gamma=-100"]).contains("cut_gamma"));
+    assert!(g(&["--set", "cut_gamma=-10"]).contains("cut_gamma"));
+    // Were reported as solver failures (exit 1, non-finite state at t = 0.2).
+    assert!(g(&["--set", "cut_gamma=1000"]).contains("cut_gamma"));
+    // Each in range, but K_c = 1146.7 N * (1e9)^3 / 8000 overflows the force bound.
+    assert!(g(&["--set", "cut_c=1e9", "--set", "cut_gamma=3"]).contains("K_c"));
+    // Was exit 1, "non-finite state or right-hand side at t = 0".
+    let l = assert_bad_input(&["simulate", "--model", "rober", "--method", "rodas5p", "--set", "k2=1e300"]);
+    assert!(l.contains("k2") && l.contains("1e13"), "{l}");
+}
+
+#[test]
+fn every_given_value_is_checked_even_when_overridden() {
+    // Ran with f0 = 1300 and exit 0: the invalid first value was never read.
+    let l = assert_bad_input(&[
+        "simulate", "--model", "grinder", "--method", "rodas5p", "--t-end", "0.01", "--set", "f0=abc", "--set",
+        "f0=1300",
+    ]);
+    assert!(l.contains("f0") && l.contains("abc"), "{l}");
+    // A key the chosen law does not read is still checked (belt: delta with coulomb).
+    let l = assert_bad_input(&["simulate", "--model", "belt", "--method", "rodas5p", "--set", "delta=-1"]);
+    assert!(l.contains("delta"), "{l}");
+}
+
+#[test]
+fn values_are_trimmed_the_same_for_every_option() {
+    // `--set f0= 1200 ` was trimmed but `--rtol " 1e-6"` was refused.
+    let o = run(&[
+        "simulate",
+        "--model",
+        " hires ",
+        "--method",
+        "rodas5p ",
+        "--rtol",
+        " 1e-6 ",
+        "--atol",
+        "1e-8 ",
+        "--samples",
+        " 11",
+        "--t-end",
+        " 1 ",
+        "--set",
+        " t_end = 2 ",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["rtol"].as_f64(), Some(1e-6));
+    assert_eq!(v["t_end"].as_f64(), Some(1.0));
+}
+
+#[test]
+fn tolerances_that_cannot_work_are_refused_with_the_reason() {
+    // Was exit 1, "non-finite state or right-hand side at t = 0": the grinder
+    // starts at rest, and atol = 0 makes the weight of a zero component infinite.
+    let l = assert_bad_input(&["simulate", "--model", "grinder", "--method", "rodas5p", "--atol", "0"]);
+    assert!(l.contains("atol") && l.contains("component 0"), "{l}");
+    // ROBER's y1 starts at 1: atol = 0 is fine there for y1 but not for y2 = 0.
+    let l = assert_bad_input(&["simulate", "--model", "rober", "--method", "rodas5p", "--atol", "0"]);
+    assert!(l.contains("component 1"), "{l}");
+    // `--rtol 5` gave negative concentrations with exit 0; `--rtol 1e3` a solver failure.
+    for r in ["5", "1e3", "1", "0.2"] {
+        let l = assert_bad_input(&["simulate", "--model", "rober", "--method", "rodas5p", "--rtol", r]);
+        assert!(l.contains("rtol") && l.contains("0.1"), "{l}");
+    }
+    assert!(run(&["simulate", "--model", "rober", "--method", "rodas5p", "--rtol", "0.1"]).status.success());
+}
+
+#[test]
+fn sizes_have_upper_bounds() {
+    // Aborted on allocation (exit 134), also without --csv.
+    for n in ["1000000000", "9223372036854775807", "1000001"] {
+        let l = assert_bad_input(&["simulate", "--model", "hires", "--method", "rodas5p", "--samples", n]);
+        assert!(l.contains("samples"), "{l}");
+    }
+    let dir = scratch("sizes");
+    let out = dir.join("wp");
+    // Panicked on a capacity overflow (exit 101) after creating the directory.
+    let l = assert_bad_input(&[
+        "work-precision",
+        "--model",
+        "hires",
+        "--methods",
+        "rodas5p",
+        "--repeats",
+        "9223372036854775807",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(l.contains("repeats"), "{l}");
+    let l = assert_bad_input(&["critical-velocity", "--out", out.to_str().unwrap(), "--v0", "1e-3:2e-3:100000"]);
+    assert!(l.contains("10000"), "{l}");
+    // figures samples every 1e-4 s: t_end = 1e6 s would be 1e10 samples.
+    let l = assert_bad_input(&["figures", "--out", out.to_str().unwrap(), "--set", "t_end=1e6"]);
+    assert!(l.contains("samples"), "{l}");
+    assert!(!out.exists(), "nothing is created for refused input");
+}
+
+#[test]
+fn critical_velocity_memory_does_not_scale_with_one_over_v0() {
+    // `--v0 1e-9:2e-9:2` runs for TRAVEL / v0 = 6e5 s; sampled every 1e-4 s over
+    // the whole run that was 6e9 samples and an abort allocating 48 GB. Under a
+    // 2 GB address-space limit it must now succeed.
+    let dir = scratch("v0tiny");
+    let out = dir.join("cv");
+    let script = format!(
+        "ulimit -v 2000000; exec '{}' critical-velocity --out '{}' --v0 1e-9:2e-9:2 --no-timing",
+        env!("CARGO_BIN_EXE_paper-repro"),
+        out.display()
+    );
+    let o = Command::new("sh").arg("-c").arg(&script).output().unwrap();
+    assert!(o.status.success(), "{:?}: {}", o.status, stderr(&o));
+    let csv = std::fs::read_to_string(out.join("critical_velocity.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
+}
+
+#[test]
+fn output_errors_exit_one_and_a_closed_pipe_ends_quietly() {
+    let full = || std::process::Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    // Both panicked with "failed printing to stdout" (exit 101).
+    for args in [&["list"][..], &["simulate", "--model", "hires", "--method", "rodas5p", "--json"], &["--help"]] {
+        let o = bin().args(args).stdout(full()).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.starts_with("error: cannot write to standard output"), "{err}");
+    }
+    // A pipe whose reader has gone (`paper-repro list | head -c1`): the reader
+    // here is a process that exits without reading; the binary then writes into
+    // a pipe without readers and must end with status 0 and nothing on stderr.
+    let mut reader = Command::new("sh").arg("-c").arg("exit 0").stdin(std::process::Stdio::piped()).spawn().unwrap();
+    let pipe = reader.stdin.take().unwrap();
+    reader.wait().unwrap();
+    let o = bin().arg("list").stdout(std::process::Stdio::from(pipe)).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+}
+
+#[cfg(unix)]
+#[test]
+fn non_utf8_output_paths_work_and_refused_input_leaves_no_directory() {
+    use std::ffi::OsStr;
+    use std::os::unix::ffi::OsStrExt;
+    let dir = scratch("nonutf8");
+    let out = dir.join(OsStr::from_bytes(b"fig\xff\xfe"));
+    // Panicked in runner::command_line (exit 101) and left an empty directory.
+    let o = bin().arg("figures").arg("--out").arg(&out).args(["--set", "t_end=0.01", "--no-timing"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest: Value = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    let cmd = manifest["command"].as_str().unwrap();
+    assert!(cmd.contains(r"$'") && cmd.contains(r"fig\xff\xfe'"), "{cmd}");
+    // Refused input creates no directory (a failure after the directory was made
+    // removes it again: the unit tests of staging.rs).
+    let nested = dir.join(OsStr::from_bytes(b"a\xff")).join("b");
+    let o = bin().arg("critical-velocity").arg("--out").arg(&nested).args(["--method", "nosuch"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = bin()
+        .arg("work-precision")
+        .arg("--out")
+        .arg(&nested)
+        .args(["--model", "hires", "--methods", "rodas5p", "--rtols", "1e-3", "--set", "t_end=-1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(entries(&dir), vec![out.file_name().unwrap().to_string_lossy().into_owned()]);
+}
+
+#[cfg(unix)]
+#[test]
+fn csv_is_replaced_atomically_and_a_failed_write_keeps_the_old_file() {
+    let dir = scratch("atomic");
+    let file = dir.join("out.csv");
+    let sim = |extra: &[&str]| {
+        let mut a = vec!["simulate", "--model", "hires", "--method", "rodas5p", "--csv", file.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let o = bin().args(sim(&["--samples", "3"])).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let good = std::fs::read(&file).unwrap();
+    assert_eq!(String::from_utf8_lossy(&good).lines().count(), 4);
+    // A file-size limit of 16 KiB (`ulimit -f 16`) and 100000 rows of 9 columns
+    // (some 2 MB): the write in place left a truncated file and the process died
+    // of SIGXFSZ. Now the run fails with exit 1 and the good file is kept.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 16; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_paper-repro"))
+        .args(sim(&["--samples", "100000"]))
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{:?} {err}", o.status);
+    assert!(err.starts_with("error: cannot write") && err.contains("ulimit"), "{err}");
+    assert_eq!(std::fs::read(&file).unwrap(), good, "the old file is intact");
+    assert_eq!(entries(&dir), vec!["out.csv"], "no temporary file is left");
+    // A failed run (step limit) leaves the old file as it was, too.
+    let o = bin().args(sim(&["--max-steps", "3"])).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(std::fs::read(&file).unwrap(), good);
+    assert_eq!(entries(&dir), vec!["out.csv"]);
+    // A symbolic link is written through (the link stays a link); a device is
+    // written in place (/dev/null), never replaced; /dev/full reports the error.
+    std::os::unix::fs::symlink("out.csv", dir.join("link.csv")).unwrap();
+    let o = bin()
+        .args(["simulate", "--model", "hires", "--method", "rodas5p", "--samples", "5", "--csv"])
+        .arg(dir.join("link.csv"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(dir.join("link.csv")).unwrap().file_type().is_symlink());
+    assert_eq!(std::fs::read_to_string(&file).unwrap().lines().count(), 6);
+    let o = bin().args(["simulate", "--model", "hires", "--method", "rodas5p", "--csv", "/dev/null"]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let l = assert_error(&["simulate", "--model", "hires", "--method", "rodas5p", "--csv", "/dev/full"], 1);
+    assert!(l.contains("/dev/full"), "{l}");
+}
+
+#[test]
+fn stale_staging_directories_of_dead_runs_are_removed() {
+    // An aborted run (a signal, an allocation abort) cannot clean up after itself:
+    // the next run into the same directory removes what it left, and only that.
+    let dir = scratch("stale");
+    // pid_max on Linux is at most 2^22: no process 4999999 exists.
+    let stale = dir.join(".paper-repro-staging-4999999-12345");
+    std::fs::create_dir(&stale).unwrap();
+    std::fs::write(stale.join("fig5.png"), b"partial").unwrap();
+    std::fs::create_dir(dir.join(".paper-repro-staging-not-a-pid")).unwrap();
+    let o = run(&["simulate", "--model", "hires", "--method", "rodas5p", "--csv", dir.join("x.csv").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    if std::path::Path::new("/proc/self/stat").exists() {
+        assert_eq!(entries(&dir), vec![".paper-repro-staging-not-a-pid", "x.csv"]);
+    }
+}

@@ -2,6 +2,20 @@
 
 use crate::error::{Result, SolverError};
 
+/// Smallest relative tolerance: about 4.5 units of roundoff; tighter requests
+/// cannot be met in double precision.
+pub const MIN_RTOL: f64 = 1e-15;
+
+/// Largest relative tolerance under error control. A tolerance asks for a number
+/// of correct digits, and 0.1 asks for one; a larger rtol asks for none, and lets
+/// the error test accept steps whose error is comparable to the solution itself
+/// (at rtol >= 1 any sign), which is how `--rtol 5` returned negative ROBER
+/// concentrations with exit 0. Even at 0.1 the results are rough (measured on
+/// ROBER, HIRES and VDPOL with rodas4, rodas5p, ros3p, radau5 and bdf: 5 of 15
+/// runs end with fewer than 0.5 correct digits, 7 of 15 at 0.2), so nothing
+/// looser is worth offering. The loosest tolerance the studies use is 1e-2.
+pub const MAX_RTOL: f64 = 0.1;
+
 /// Absolute tolerance: one value for all components or one per component.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Atol {
@@ -21,7 +35,7 @@ pub enum Atol {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Options {
-    /// Relative tolerance (> 0).
+    /// Relative tolerance, in `[MIN_RTOL, MAX_RTOL]` under error control.
     pub rtol: f64,
     /// Absolute tolerance (>= 0, with rtol and atol not both zero for any component).
     pub atol: Atol,
@@ -91,17 +105,21 @@ impl Options {
         self
     }
 
-    /// Checks every value for a problem of dimension `n`.
+    /// Checks every value for a problem of dimension `n`: the tolerance rules of
+    /// [`check_rtol`](Options::check_rtol) and [`check_atol`](Options::check_atol)
+    /// (the upper bound on `rtol` only with error control: fixed steps make no
+    /// error test), and the step limits.
     ///
     /// # Errors
     /// [`SolverError::InvalidOption`] naming the offending option.
     pub fn validate(&self, n: usize) -> Result<()> {
         let bad = |msg: String| Err(SolverError::InvalidOption(msg));
-        if !(self.rtol.is_finite() && self.rtol > 0.0) {
-            return bad(format!("rtol must be finite and > 0, got {}", self.rtol));
-        }
-        if self.rtol < 1e-15 {
-            return bad(format!("rtol = {} is below what double precision can deliver (>= 1e-15)", self.rtol));
+        if self.fixed_step.is_some() {
+            if !(self.rtol.is_finite() && self.rtol > 0.0) {
+                return bad(format!("rtol must be finite and > 0, got {}", self.rtol));
+            }
+        } else {
+            Self::check_rtol(self.rtol)?;
         }
         let atols: &[f64] = match &self.atol {
             Atol::Scalar(a) => std::slice::from_ref(a),
@@ -112,8 +130,8 @@ impl Options {
                 v
             }
         };
-        if let Some(a) = atols.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
-            return bad(format!("atol must be finite and >= 0, got {a}"));
+        for &a in atols {
+            Self::check_atol(a)?;
         }
         if let Some(h0) = self.h0 {
             if !(h0.is_finite() && h0 > 0.0) {
@@ -132,6 +150,66 @@ impl Options {
             return bad("max_steps must be at least 1".into());
         }
         Ok(())
+    }
+
+    /// [`validate`](Options::validate) for the initial state `y0` (its length is
+    /// the dimension), and the rule that every error weight `1 / (atol_i + rtol
+    /// |y0_i|)` is finite: a component that starts at zero needs `atol_i > 0`, or
+    /// the first error norm divides by zero (CVODE refuses the same at
+    /// `CVodeInit`: "some initial ewt component = 0.0 illegal").
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`] naming the first such component.
+    pub fn validate_for_state(&self, y0: &[f64]) -> Result<()> {
+        let n = y0.len();
+        self.validate(n)?;
+        let atol = |i: usize| match &self.atol {
+            Atol::Scalar(a) => *a,
+            Atol::Vector(v) => v[i],
+        };
+        match (0..n).find(|&i| atol(i) + self.rtol * y0[i].abs() <= 0.0) {
+            Some(i) => Err(SolverError::InvalidOption(format!(
+                "atol = 0 for component {i}, which starts at 0: its error weight 1/(atol + rtol |y|) is infinite; \
+                 give atol > 0"
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// The rule for `rtol` under error control: finite, at least `MIN_RTOL` and at
+    /// most `MAX_RTOL`.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`].
+    pub fn check_rtol(rtol: f64) -> Result<()> {
+        if !(rtol.is_finite() && rtol > 0.0) {
+            return Err(SolverError::InvalidOption(format!("rtol must be finite and > 0, got {rtol}")));
+        }
+        if rtol < MIN_RTOL {
+            return Err(SolverError::InvalidOption(format!(
+                "rtol = {rtol} is below what double precision can deliver (>= {MIN_RTOL:e})"
+            )));
+        }
+        if rtol > MAX_RTOL {
+            return Err(SolverError::InvalidOption(format!(
+                "rtol = {rtol} asks for no correct digit; it must be <= {MAX_RTOL}"
+            )));
+        }
+        Ok(())
+    }
+
+    /// The rule for one absolute tolerance: finite and >= 0 (zero is allowed for
+    /// components that never vanish; see
+    /// [`validate_for_state`](Options::validate_for_state)).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidOption`].
+    pub fn check_atol(atol: f64) -> Result<()> {
+        if atol.is_finite() && atol >= 0.0 {
+            Ok(())
+        } else {
+            Err(SolverError::InvalidOption(format!("atol must be finite and >= 0, got {atol}")))
+        }
     }
 
     /// The absolute tolerance of every component.
@@ -156,4 +234,38 @@ pub fn validate_interval(t0: f64, t_end: f64) -> Result<()> {
         return Err(SolverError::InvalidOption(format!("t_end = {t_end} must be after t0 = {t0}")));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rtol_bounds() {
+        // `--rtol 5` and `--rtol 1e3` ran (negative ROBER concentrations, or a
+        // solver failure); 1e-2 is the loosest tolerance of the studies.
+        for r in [5.0, 1e3, 1.0, 0.100_000_1, 0.0, -1e-6, f64::NAN, f64::INFINITY, 1e-16] {
+            assert!(Options::new(r, 1e-8).validate(2).is_err(), "{r}");
+        }
+        for r in [0.1, 1e-2, 1e-6, 1e-15] {
+            assert!(Options::new(r, 1e-8).validate(2).is_ok(), "{r}");
+        }
+        // Fixed steps make no error test: rtol only needs to be positive there.
+        assert!(Options::new(1.0, 1.0).with_fixed_step(0.1).validate(2).is_ok());
+        assert!(Options::new(0.0, 1.0).with_fixed_step(0.1).validate(2).is_err());
+    }
+
+    #[test]
+    fn zero_atol_on_a_zero_start_is_refused_with_its_component() {
+        // The grinder starts at rest (every component zero): atol = 0 made the
+        // first error norm 0/0, reported as "non-finite state at t = 0".
+        let e = Options::new(1e-6, 0.0).validate_for_state(&[1.0, 0.0, 2.0]).unwrap_err();
+        assert!(e.to_string().contains("component 1"), "{e}");
+        assert!(Options::new(1e-6, 0.0).validate_for_state(&[1.0, -3.0]).is_ok());
+        let v = Options::new(1e-6, 1e-8).with_atol_vector(vec![1e-8, 0.0]);
+        assert!(v.validate_for_state(&[0.0, 0.0]).is_err());
+        assert!(v.validate_for_state(&[0.0, 1.0]).is_ok());
+        assert!(v.validate_for_state(&[0.0]).is_err(), "length mismatch");
+        assert!(Options::new(1e-6, -1.0).validate_for_state(&[1.0]).is_err());
+    }
 }

@@ -28,7 +28,7 @@ pub mod phase2;
 
 use crate::catalog::ModelInstance;
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec, Range};
 pub use hybrid::GrinderHybrid;
 use params::{ContactKind, Formulation, FrictionKind, GrinderParams, Phase};
 pub use phase1::{Phase1, PowerBalance, Table, TableFriction};
@@ -40,70 +40,121 @@ pub const SUMMARY: &str = "surface-grinder table of the paper: phase 1 idle stic
     phase 2 with creep-feed cutting from t1 (eq. 2; dae|regularized|rigid contact); \
     exact stick/slip with the memory law's held and plateau modes (or contact=smooth)";
 
-fn num(key: &'static str, default: f64, unit: &'static str, doc: &'static str) -> ParamSpec {
-    ParamSpec { key, default: ParamValue::Number(default), unit, doc }
+/// Admissible ranges of the grinder's numbers: wide physical bounds (a gram to a
+/// thousand tonnes, stiffnesses up to 1e15 N/m, about five decades beyond the
+/// paper's 5e9; dampings up to 1e12 N s/m; forces up to 1e8 N, some 5e4 times the
+/// paper's normal force), which also keep every product of the model (spring and
+/// damper forces, energies) far from overflow. Bounds that come from the laws
+/// themselves are stated where they are used.
+mod range {
+    use crate::params::Range;
+    pub const MASS: Range = Range::closed(1e-3, 1e6);
+    /// The work-point mass of `regularized` is small by design.
+    pub const SMALL_MASS: Range = Range::closed(1e-12, 1e3);
+    pub const DAMPING: Range = Range::closed(0.0, 1e12);
+    pub const STIFFNESS: Range = Range::closed(1.0, 1e15);
+    pub const FORCE: Range = Range::above(0.0, 1e8);
+    pub const FORCE_OR_ZERO: Range = Range::closed(0.0, 1e8);
+    /// Carriage feed: up to 1 m/s (table feeds of surface grinders stay below 0.5 m/s).
+    pub const FEED: Range = Range::closed(0.0, 1.0);
+    /// Pre-strain of the drive spring: at most a metre either way (paper: 5 um).
+    pub const STRAIN: Range = Range::closed(-1.0, 1.0);
+    /// Times: up to 1e7 s (four months), far beyond any run of the model.
+    pub const TIME: Range = Range::closed(0.0, 1e7);
+    pub const END_TIME: Range = Range::above(0.0, 1e7);
+    /// Coefficients A, B of eq. 4 (paper 0.23 and 1.033 s/mm).
+    pub const FALLING: Range = Range::closed(0.0, 1e3);
+    /// Friction coefficients: no pair of materials exceeds 10.
+    pub const MU: Range = Range::closed(0.0, 10.0);
+    /// Velocity scales of the friction laws: 1 nm/s to 1 m/s.
+    pub const VELOCITY_SCALE: Range = Range::closed(1e-9, 1.0);
+    pub const V_REG: Range = Range::closed(1e-12, 0.1);
+    /// Eq. 3's constants, paper units: wheel width up to 1 m, K up to 1e6 N, static
+    /// point density up to 1e9 mm^-3, cutting layer up to 100 mm, wheel speed up to
+    /// 500 m/s (high-speed grinding runs at 200-300), wheel diameter up to 5 m.
+    pub const CUT_BS: Range = Range::above(0.0, 1e3);
+    pub const CUT_K: Range = Range::above(0.0, 1e6);
+    pub const CUT_C: Range = Range::above(0.0, 1e9);
+    /// The exponent of the static point density (Werner's model; paper 1).
+    pub const CUT_GAMMA: Range = Range::closed(0.0, 3.0);
+    pub const CUT_A: Range = Range::above(0.0, 100.0);
+    pub const CUT_VS: Range = Range::above(0.0, 500.0);
+    pub const CUT_D: Range = Range::above(0.0, 5e3);
+    /// `eps` in [0.55, 1]: the force grows as v^(2 eps - 1) (eq. 3 needs eps > 1/2),
+    /// and the inverse law's exponent 1/(2 eps - 1) stays <= 10, so that
+    /// `(F / K_c)^(1/p)` does not overflow at the forces of a run.
+    pub const CUT_EPS: Range = Range::closed(0.55, 1.0);
+    /// Regularisation speed of the cutting law: 1 pm/s to 1 mm/s.
+    pub const CUT_V_EPS: Range = Range::closed(1e-12, 1e-3);
 }
 
-fn text(key: &'static str, default: &str, doc: &'static str) -> ParamSpec {
-    ParamSpec { key, default: ParamValue::Text(default.to_string()), unit: "", doc }
+fn num(key: &'static str, default: f64, unit: &'static str, range: Range, doc: &'static str) -> ParamSpec {
+    ParamSpec::number(key, default, unit, range, doc)
 }
 
-/// Every `--set` key of the grinder, with its default and unit (SI, except the
+fn text(key: &'static str, default: &str, choices: &'static [&'static str], doc: &'static str) -> ParamSpec {
+    ParamSpec::choice(key, default, choices, doc)
+}
+
+/// Every `--set` key of the grinder, with its default, unit (SI, except the
 /// friction coefficient `B`, which acts on mm/s, and the constants of the
-/// empirical cutting law, which are in the paper's units).
+/// empirical cutting law, which are in the paper's units) and admissible range.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
+    use range::*;
     let d = GrinderParams::default();
     let c = d.cutting;
     vec![
-        text("phase", d.phase.as_str(), "1 (idle table, eq. 1) or 2 (grinding from t1, eq. 2)"),
-        text("friction", d.friction.as_str(), "paper, falling, coulomb or stribeck"),
-        text("formulation", d.formulation.as_str(), "phase-2 contact: dae, regularized or rigid"),
+        text("phase", d.phase.as_str(), &["1", "2"], "1 (idle table, eq. 1) or 2 (grinding from t1, eq. 2)"),
+        text("friction", d.friction.as_str(), &FrictionKind::NAMES, "paper, falling, coulomb or stribeck"),
+        text("formulation", d.formulation.as_str(), &Formulation::NAMES, "phase-2 contact: dae, regularized or rigid"),
         text(
             "contact",
             d.contact.as_str(),
+            &ContactKind::NAMES,
             "slideway contact: exact (stick/slip modes, held/plateau for friction=paper) or smooth (tanh-regularised, always sliding)",
         ),
         num(
             "f0",
             d.f0,
             "N",
+            FORCE,
             "static friction force F0 (not printed in the paper; steady sliding is unstable for F0 > ~967 N)",
         ),
-        num("v0", d.v0, "m/s", "carriage velocity"),
-        num("x0", d.x0, "m", "initial strain of the carriage spring"),
-        num("t1", d.t1, "s", "start of cutting (ramp 2 atan(t - t1)/pi from t1)"),
-        num("t_end", d.t_end, "s", "end time"),
-        num("m1", d.m1, "kg", "table mass"),
-        num("m2", d.m2, "kg", "workpiece mass"),
-        num("m3", d.m3, "kg", "work-point mass (formulation=regularized)"),
-        num("m4", d.m4, "kg", "wheel mass"),
-        num("c1", d.c1, "N s/m", "feed-drive damping"),
-        num("c2", d.c2, "N s/m", "chuck damping"),
-        num("c4", d.c4, "N s/m", "wheel bearing damping"),
-        num("k1", d.k1, "N/m", "feed-drive stiffness"),
-        num("k2", d.k2, "N/m", "chuck stiffness"),
-        num("k3", d.k3, "N/m", "wheel-workpiece contact stiffness"),
-        num("k4", d.k4, "N/m", "spindle stiffness"),
-        num("fn", d.fn_, "N", "normal force on the slideway (coulomb: mu Fn)"),
-        num("fric_a", d.fric_a, "", "friction coefficient A of eq. 4"),
-        num("fric_b", d.fric_b, "s/mm", "friction coefficient B of eq. 4 (A B v with v in mm/s)"),
-        num("mu_s", d.mu_s, "", "coulomb: static coefficient"),
-        num("mu_k", d.mu_k, "", "coulomb: kinetic coefficient (<= mu_s)"),
-        num("fc", d.fc, "N", "stribeck: Coulomb level Fc"),
-        num("fs", d.fs, "N", "stribeck: static level Fs (>= fc)"),
-        num("vs", d.vs, "m/s", "stribeck: Stribeck velocity"),
-        num("sigma2", d.sigma2, "N s/m", "stribeck: viscous coefficient"),
-        num("v_reg", d.v_reg, "m/s", "velocity scale of the smooth friction regularisation tanh(v/v_reg)"),
-        num("cut_bs", c.bs, "mm", "eq. 3: wheel width b_s (paper units)"),
-        num("cut_k", c.k, "N", "eq. 3: constant K"),
-        num("cut_c", c.c, "mm^-3", "eq. 3: density of static points C_st1 (paper units)"),
-        num("cut_gamma", c.gamma, "", "eq. 3: exponent gamma"),
-        num("cut_a", c.a, "mm", "eq. 3: thickness of the cutting layer a (paper units)"),
-        num("cut_vs", c.vs, "m/s", "eq. 3: wheel peripheral speed v_s"),
-        num("cut_d", c.d, "mm", "eq. 3: wheel diameter D (paper units)"),
-        num("cut_eps", c.eps, "", "eq. 3: exponent epsilon, in (0.5, 1]"),
-        num("cut_v_eps", c.v_eps, "m/s", "cutting law regularised below this relative speed"),
+        num("v0", d.v0, "m/s", FEED, "carriage velocity"),
+        num("x0", d.x0, "m", STRAIN, "initial strain of the carriage spring"),
+        num("t1", d.t1, "s", TIME, "start of cutting (ramp 2 atan(t - t1)/pi from t1)"),
+        num("t_end", d.t_end, "s", END_TIME, "end time"),
+        num("m1", d.m1, "kg", MASS, "table mass"),
+        num("m2", d.m2, "kg", MASS, "workpiece mass"),
+        num("m3", d.m3, "kg", SMALL_MASS, "work-point mass (formulation=regularized)"),
+        num("m4", d.m4, "kg", MASS, "wheel mass"),
+        num("c1", d.c1, "N s/m", DAMPING, "feed-drive damping"),
+        num("c2", d.c2, "N s/m", DAMPING, "chuck damping"),
+        num("c4", d.c4, "N s/m", DAMPING, "wheel bearing damping"),
+        num("k1", d.k1, "N/m", STIFFNESS, "feed-drive stiffness"),
+        num("k2", d.k2, "N/m", STIFFNESS, "chuck stiffness"),
+        num("k3", d.k3, "N/m", STIFFNESS, "wheel-workpiece contact stiffness"),
+        num("k4", d.k4, "N/m", STIFFNESS, "spindle stiffness"),
+        num("fn", d.fn_, "N", FORCE, "normal force on the slideway (coulomb: mu Fn)"),
+        num("fric_a", d.fric_a, "", FALLING, "friction coefficient A of eq. 4"),
+        num("fric_b", d.fric_b, "s/mm", FALLING, "friction coefficient B of eq. 4 (A B v with v in mm/s)"),
+        num("mu_s", d.mu_s, "", MU, "coulomb: static coefficient"),
+        num("mu_k", d.mu_k, "", MU, "coulomb: kinetic coefficient (<= mu_s)"),
+        num("fc", d.fc, "N", FORCE_OR_ZERO, "stribeck: Coulomb level Fc"),
+        num("fs", d.fs, "N", FORCE_OR_ZERO, "stribeck: static level Fs (>= fc)"),
+        num("vs", d.vs, "m/s", VELOCITY_SCALE, "stribeck: Stribeck velocity"),
+        num("sigma2", d.sigma2, "N s/m", DAMPING, "stribeck: viscous coefficient"),
+        num("v_reg", d.v_reg, "m/s", V_REG, "velocity scale of the smooth friction regularisation tanh(v/v_reg)"),
+        num("cut_bs", c.bs, "mm", CUT_BS, "eq. 3: wheel width b_s (paper units)"),
+        num("cut_k", c.k, "N", CUT_K, "eq. 3: constant K"),
+        num("cut_c", c.c, "mm^-3", CUT_C, "eq. 3: density of static points C_st1 (paper units)"),
+        num("cut_gamma", c.gamma, "", CUT_GAMMA, "eq. 3: exponent gamma"),
+        num("cut_a", c.a, "mm", CUT_A, "eq. 3: thickness of the cutting layer a (paper units)"),
+        num("cut_vs", c.vs, "m/s", CUT_VS, "eq. 3: wheel peripheral speed v_s"),
+        num("cut_d", c.d, "mm", CUT_D, "eq. 3: wheel diameter D (paper units)"),
+        num("cut_eps", c.eps, "", CUT_EPS, "eq. 3: exponent epsilon"),
+        num("cut_v_eps", c.v_eps, "m/s", CUT_V_EPS, "cutting law regularised below this relative speed"),
     ]
 }
 
@@ -113,52 +164,35 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// A value that does not parse or is out of range, with its key.
 pub fn params_from_set(set: &mut ParamSet) -> Result<GrinderParams, ModelError> {
-    let phase = match set.choice("phase", &["1", "2"])?.as_str() {
-        "1" => Phase::One,
-        _ => Phase::Two,
+    let phase = if set.choice("phase")? == "1" { Phase::One } else { Phase::Two };
+    let friction = set.choice("friction")?;
+    let formulation = set.choice("formulation")?;
+    let contact = set.choice("contact")?;
+    let invalid = |key: &str, v: &str| ModelError::InvalidValue {
+        key: key.to_string(),
+        reason: format!("'{v}' is not a known value"),
     };
-    let friction = FrictionKind::parse(&set.choice("friction", &FrictionKind::NAMES)?).expect("checked choice");
-    let formulation = Formulation::parse(&set.choice("formulation", &Formulation::NAMES)?).expect("checked choice");
-    let contact = ContactKind::parse(&set.choice("contact", &ContactKind::NAMES)?).expect("checked choice");
-    let pos = check::positive;
-    let nonneg = check::non_negative;
-    let any = check::any;
-    let f0 = set.number("f0", pos)?;
-    let v0 = set.number("v0", nonneg)?;
-    let x0 = set.number("x0", any)?;
-    let t1 = set.number("t1", nonneg)?;
-    let t_end = set.number("t_end", pos)?;
-    let m1 = set.number("m1", pos)?;
-    let m2 = set.number("m2", pos)?;
-    let m3 = set.number("m3", pos)?;
-    let m4 = set.number("m4", pos)?;
-    let c1 = set.number("c1", nonneg)?;
-    let c2 = set.number("c2", nonneg)?;
-    let c4 = set.number("c4", nonneg)?;
-    let k1 = set.number("k1", pos)?;
-    let k2 = set.number("k2", pos)?;
-    let k3 = set.number("k3", pos)?;
-    let k4 = set.number("k4", pos)?;
-    let fn_ = set.number("fn", pos)?;
-    let fric_a = set.number("fric_a", nonneg)?;
-    let fric_b = set.number("fric_b", nonneg)?;
-    let mu_s = set.number("mu_s", nonneg)?;
-    let mu_k = set.number("mu_k", nonneg)?;
-    let fc = set.number("fc", nonneg)?;
-    let fs = set.number("fs", nonneg)?;
-    let vs = set.number("vs", pos)?;
-    let sigma2 = set.number("sigma2", nonneg)?;
-    let v_reg = set.number("v_reg", pos)?;
+    let friction = FrictionKind::parse(&friction).ok_or_else(|| invalid("friction", &friction))?;
+    let formulation = Formulation::parse(&formulation).ok_or_else(|| invalid("formulation", &formulation))?;
+    let contact = ContactKind::parse(&contact).ok_or_else(|| invalid("contact", &contact))?;
+    let mut n = |key: &str| set.number(key);
+    let (f0, v0, x0, t1, t_end) = (n("f0")?, n("v0")?, n("x0")?, n("t1")?, n("t_end")?);
+    let (m1, m2, m3, m4) = (n("m1")?, n("m2")?, n("m3")?, n("m4")?);
+    let (c1, c2, c4) = (n("c1")?, n("c2")?, n("c4")?);
+    let (k1, k2, k3, k4) = (n("k1")?, n("k2")?, n("k3")?, n("k4")?);
+    let (fn_, fric_a, fric_b) = (n("fn")?, n("fric_a")?, n("fric_b")?);
+    let (mu_s, mu_k, fc, fs, vs, sigma2, v_reg) =
+        (n("mu_s")?, n("mu_k")?, n("fc")?, n("fs")?, n("vs")?, n("sigma2")?, n("v_reg")?);
     let cutting = params::CuttingConstants {
-        bs: set.number("cut_bs", pos)?,
-        k: set.number("cut_k", pos)?,
-        c: set.number("cut_c", pos)?,
-        gamma: set.number("cut_gamma", any)?,
-        a: set.number("cut_a", pos)?,
-        vs: set.number("cut_vs", pos)?,
-        d: set.number("cut_d", pos)?,
-        eps: set.number("cut_eps", pos)?,
-        v_eps: set.number("cut_v_eps", pos)?,
+        bs: n("cut_bs")?,
+        k: n("cut_k")?,
+        c: n("cut_c")?,
+        gamma: n("cut_gamma")?,
+        a: n("cut_a")?,
+        vs: n("cut_vs")?,
+        d: n("cut_d")?,
+        eps: n("cut_eps")?,
+        v_eps: n("cut_v_eps")?,
     };
     let p = GrinderParams {
         phase,
@@ -238,6 +272,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::ParamValue;
 
     fn settings(kv: &[(&str, &str)]) -> Vec<(String, String)> {
         kv.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()

@@ -5,6 +5,8 @@
 //! dimensionally inhomogeneous). See `docs/model.md` for the derivation.
 
 use crate::error::ModelError;
+use crate::grinder::cutting::CuttingLaw;
+use crate::params::check_in;
 use serde::{Deserialize, Serialize};
 
 /// Which set of equations: the idle table (eq. 1) or the table while grinding (eq. 2).
@@ -306,18 +308,35 @@ impl Default for GrinderParams {
     }
 }
 
+/// Smallest admissible force of the cutting law at 1 mm/s \[N\]: below it the
+/// cutting force is negligible against any friction force of the model, and the
+/// inverse law `(F / K_c)^(1/p)` overflows.
+pub const MIN_KC: f64 = 1e-6;
+/// Largest admissible cutting force \[N\] (the same bound as every force
+/// parameter of the grinder, some 5e4 times the paper's normal force).
+pub const MAX_CUTTING_FORCE: f64 = 1e8;
+/// The keys that make up the cutting law.
+const CUTTING_KEYS: &str = "cut_bs, cut_k, cut_c, cut_gamma, cut_a, cut_vs, cut_d, cut_eps, v0";
+
 fn bad(key: &str, value: f64, reason: &str) -> ModelError {
     ModelError::InvalidValue { key: key.to_string(), reason: format!("{value}: {reason}") }
 }
 
 impl GrinderParams {
-    /// Checks every value: finite; masses, stiffnesses and scales > 0; damping and
-    /// friction levels >= 0; `mu_k <= mu_s`, `Fc <= Fs`; cutting exponent in (0.5, 1].
+    /// Checks every value against its range in [`crate::grinder::specs`] (the one
+    /// place the ranges are written), then the relations between values:
+    /// `mu_k <= mu_s`, `Fc <= Fs`, and the cutting law of eq. 3, a product of eight
+    /// constants raised to powers, whose force at 1 mm/s (`K_c`, 1146.7 N at the
+    /// paper's values) must lie in `[MIN_KC, MAX_CUTTING_FORCE]` and whose force at
+    /// the working point (the feed `v0`) must not exceed `MAX_CUTTING_FORCE`: a
+    /// `K_c` that under- or overflows makes the work-point balance of phase II
+    /// meaningless (the inverse law divides by `K_c`).
     ///
     /// # Errors
     /// [`ModelError::InvalidValue`] naming the first offending key (as spelt on the
-    /// command line) and why.
+    /// command line) and why, or [`ModelError::Combination`].
     pub fn validate(&self) -> Result<(), ModelError> {
+        let specs = crate::grinder::specs();
         let c = &self.cutting;
         let all: [(&str, f64); 35] = [
             ("m1", self.m1),
@@ -357,54 +376,7 @@ impl GrinderParams {
             ("t_end", self.t_end),
         ];
         for (key, v) in all {
-            if !v.is_finite() {
-                return Err(bad(key, v, "is not finite"));
-            }
-        }
-        let positive = [
-            ("m1", self.m1, "mass"),
-            ("m2", self.m2, "mass"),
-            ("m3", self.m3, "mass"),
-            ("m4", self.m4, "mass"),
-            ("k1", self.k1, "stiffness"),
-            ("k2", self.k2, "stiffness"),
-            ("k3", self.k3, "stiffness"),
-            ("k4", self.k4, "stiffness"),
-            ("fn", self.fn_, "normal force"),
-            ("f0", self.f0, "static friction force"),
-            ("vs", self.vs, "Stribeck velocity"),
-            ("v_reg", self.v_reg, "regularisation velocity"),
-            ("cut_bs", c.bs, "wheel width"),
-            ("cut_k", c.k, "cutting constant"),
-            ("cut_c", c.c, "density of static points"),
-            ("cut_a", c.a, "thickness of the cutting layer"),
-            ("cut_vs", c.vs, "wheel peripheral speed"),
-            ("cut_d", c.d, "wheel diameter"),
-            ("cut_v_eps", c.v_eps, "regularisation speed"),
-            ("t_end", self.t_end, "end time"),
-        ];
-        for (key, v, what) in positive {
-            if v <= 0.0 {
-                return Err(bad(key, v, &format!("a {what} must be > 0")));
-            }
-        }
-        let non_negative = [
-            ("c1", self.c1, "damping"),
-            ("c2", self.c2, "damping"),
-            ("c4", self.c4, "damping"),
-            ("v0", self.v0, "carriage velocity"),
-            ("fric_a", self.fric_a, "friction coefficient A"),
-            ("fric_b", self.fric_b, "friction coefficient B"),
-            ("mu_s", self.mu_s, "friction coefficient"),
-            ("mu_k", self.mu_k, "friction coefficient"),
-            ("fc", self.fc, "friction force"),
-            ("sigma2", self.sigma2, "viscous friction coefficient"),
-            ("t1", self.t1, "cutting start time"),
-        ];
-        for (key, v, what) in non_negative {
-            if v < 0.0 {
-                return Err(bad(key, v, &format!("a {what} must be >= 0")));
-            }
+            check_in(&specs, key, v)?;
         }
         if self.mu_k > self.mu_s {
             return Err(bad("mu_k", self.mu_k, &format!("must be <= mu_s = {}", self.mu_s)));
@@ -412,12 +384,20 @@ impl GrinderParams {
         if self.fc > self.fs {
             return Err(bad("fc", self.fc, &format!("must be <= fs = {}", self.fs)));
         }
-        if !(c.eps > 0.5 && c.eps <= 1.0) {
-            return Err(bad(
-                "cut_eps",
-                c.eps,
-                "must lie in (0.5, 1] so that the cutting force grows with speed (exponent 2 eps - 1 in (0, 1])",
-            ));
+        let law = CuttingLaw::new(c);
+        let combination = |reason: String| ModelError::Combination { keys: CUTTING_KEYS.into(), reason };
+        if !(law.kc >= MIN_KC && law.kc <= MAX_CUTTING_FORCE) {
+            return Err(combination(format!(
+                "the cutting force at 1 mm/s, K_c = {:e} N, must lie in [{MIN_KC:e}, {MAX_CUTTING_FORCE:e}] N",
+                law.kc
+            )));
+        }
+        let at_feed = law.force(self.v0);
+        if !(at_feed.is_finite() && at_feed <= MAX_CUTTING_FORCE) {
+            return Err(combination(format!(
+                "the cutting force at the feed v0 = {} m/s is {at_feed:e} N, above {MAX_CUTTING_FORCE:e} N",
+                self.v0
+            )));
         }
         Ok(())
     }
@@ -464,7 +444,7 @@ mod tests {
     fn rejects_negative_mass() {
         let p = GrinderParams { m2: -2.0, ..GrinderParams::default() };
         let e = p.validate().unwrap_err();
-        assert!(e.to_string().contains("mass must be > 0"), "{e}");
+        assert!(e.to_string().contains("must lie in [0.001, 1e6] kg"), "{e}");
         assert_eq!(key_of(e), "m2");
     }
 
@@ -486,6 +466,52 @@ mod tests {
         let mut p = d();
         p.cutting.eps = 0.5;
         assert_eq!(key_of(p.validate().unwrap_err()), "cut_eps");
+    }
+
+    #[test]
+    fn cutting_laws_that_under_or_overflow_are_refused() {
+        let d = GrinderParams::default;
+        // gamma = -100 made C^gamma = 8000^-100 underflow to 0, K_c = 0, and the
+        // work-point Newton of phase II panicked on NaN brackets; gamma = 1000
+        // overflowed. Both are outside gamma's range [0, 3].
+        for gamma in [-100.0, -10.0, 1000.0] {
+            let mut p = d();
+            p.cutting.gamma = gamma;
+            assert_eq!(key_of(p.validate().unwrap_err()), "cut_gamma", "{gamma}");
+        }
+        // In-range constants whose product is out of range: C^gamma = (1e9)^3 instead
+        // of 8000^1 gives K_c = 1146.7 * 1e27 / 8000 = 1.4e26 N > 1e8 N.
+        let mut p = d();
+        p.cutting.c = 1e9;
+        p.cutting.gamma = 3.0;
+        let e = p.validate().unwrap_err();
+        assert!(matches!(e, ModelError::Combination { .. }), "{e}");
+        assert!(e.to_string().contains("K_c"), "{e}");
+        // Tiny constants: K_c = 1146.7 * (1e-9 / 7) * (1e-6 / 20) = 8e-15 N < 1e-6 N.
+        let mut p = d();
+        p.cutting.k = 1e-9;
+        p.cutting.bs = 1e-6;
+        assert!(matches!(p.validate().unwrap_err(), ModelError::Combination { .. }));
+        // The force at the feed: K_c = 1146.7 N at 1 mm/s grows as v^0.6; at the
+        // largest feed 1 m/s it is 1146.7 * 1000^0.6 = 7.2e4 N, admissible, while
+        // K_c = 5e7 N (cut_k = 7 * 5e7 / 1146.7) gives 3.2e9 N at 1 m/s.
+        let mut p = GrinderParams { v0: 1.0, ..d() };
+        p.validate().unwrap();
+        p.cutting.k = 7.0 * 5e7 / 1146.7;
+        assert!(p.validate().unwrap_err().to_string().contains("feed"));
+    }
+
+    #[test]
+    fn every_default_lies_in_its_range() {
+        // The ranges are written once, in the specs; a default outside them would
+        // make the default model unbuildable.
+        let d = GrinderParams::default();
+        d.validate().unwrap();
+        for s in crate::grinder::specs() {
+            if let crate::params::ParamValue::Number(v) = s.default {
+                s.check(v).unwrap();
+            }
+        }
     }
 
     #[test]

@@ -182,8 +182,13 @@ impl Phase2 {
             return;
         };
         let target = self.k3 * (y[4] - y[5]) / r;
+        if !target.is_finite() {
+            // A diverged state: no root to find; the stepper reports the NaN.
+            y[7] = f64::NAN;
+            return;
+        }
         // Bracket the root around the power-law inverse, then Newton with bisection.
-        let guess = self.cut.inverse(target);
+        let guess = Some(self.cut.inverse(target)).filter(|g| g.is_finite()).unwrap_or(0.0);
         let width = guess.abs().max(self.cut.v_eps) * 2.0;
         let (mut lo, mut hi) = (guess - width, guess + width);
         while self.cut.force(lo) > target {

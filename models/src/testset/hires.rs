@@ -15,7 +15,7 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
 
 /// One-line summary.
@@ -98,12 +98,13 @@ impl OdeProblem for Hires {
 /// Parameters: only `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
-    vec![ParamSpec {
-        key: "t_end",
-        default: ParamValue::Number(T_END),
-        unit: "",
-        doc: "end time (published: 321.8122; the reference applies only there)",
-    }]
+    vec![ParamSpec::number(
+        "t_end",
+        T_END,
+        "",
+        super::END_TIME,
+        "end time (published: 321.8122; the reference applies only there)",
+    )]
 }
 
 /// Builds HIRES; the published reference is attached only at the published `t_end`.
@@ -111,7 +112,7 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite or non-positive `t_end`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let t_end = set.number("t_end", check::positive)?;
+    let t_end = set.number("t_end")?;
     Ok(ModelInstance {
         name: "hires",
         problem: crate::contact::smooth(Hires),
@@ -129,6 +130,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
 mod tests {
     use super::*;
     use crate::catalog::build_model;
+    use crate::params::ParamValue;
     use crate::testset::rober::test_support::{assert_jacobian_matches_fd, settings};
 
     #[test]

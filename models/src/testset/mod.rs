@@ -5,3 +5,8 @@ pub mod orego;
 pub mod prothero_robinson;
 pub mod rober;
 pub mod vdpol;
+
+/// Admissible end times of the test-set problems (dimensionless, as the test
+/// set's): any positive time up to 1e20, which covers the published intervals
+/// (up to ROBER's 1e11) with room, and keeps `t_end - t0` and the sample grid finite.
+pub const END_TIME: crate::params::Range = crate::params::Range::above(0.0, 1e20);

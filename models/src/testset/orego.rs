@@ -23,7 +23,7 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
 
 /// One-line summary.
@@ -83,12 +83,13 @@ impl OdeProblem for Orego {
 /// Parameters: only `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
-    vec![ParamSpec {
-        key: "t_end",
-        default: ParamValue::Number(T_END),
-        unit: "",
-        doc: "end time (published: 360; the reference applies only there)",
-    }]
+    vec![ParamSpec::number(
+        "t_end",
+        T_END,
+        "",
+        super::END_TIME,
+        "end time (published: 360; the reference applies only there)",
+    )]
 }
 
 /// Builds OREGO; the reference is attached only at `t_end = 360`.
@@ -96,7 +97,7 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite or non-positive `t_end`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let t_end = set.number("t_end", check::positive)?;
+    let t_end = set.number("t_end")?;
     Ok(ModelInstance {
         name: "orego",
         problem: crate::contact::smooth(Orego),
@@ -114,6 +115,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
 mod tests {
     use super::*;
     use crate::catalog::build_model;
+    use crate::params::ParamValue;
     use crate::testset::rober::test_support::{assert_jacobian_matches_fd, settings};
 
     #[test]

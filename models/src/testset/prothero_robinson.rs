@@ -12,7 +12,7 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec, Range};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
 
 /// One-line summary.
@@ -69,30 +69,27 @@ impl OdeProblem for ProtheroRobinson {
     }
 }
 
-fn non_positive(v: f64) -> Result<(), &'static str> {
-    if v <= 0.0 {
-        Ok(())
-    } else {
-        Err("must be <= 0 (for lambda > 0 the solution sin t is unstable)")
-    }
-}
-
 /// Parameters: `lambda` and `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
     vec![
-        ParamSpec {
-            key: "lambda",
-            default: ParamValue::Number(LAMBDA),
-            unit: "",
-            doc: "stiffness lambda <= 0 (stiff for lambda << 0)",
-        },
-        ParamSpec {
-            key: "t_end",
-            default: ParamValue::Number(T_END),
-            unit: "",
-            doc: "end time (the exact reference sin(t_end) applies for any value)",
-        },
+        // lambda <= 0: for lambda > 0 the solution sin t is unstable. |lambda| up to
+        // 1e15, a stiffness ratio against the unit time scale of sin t just below
+        // 1/epsilon of double precision (4.5e15).
+        ParamSpec::number(
+            "lambda",
+            LAMBDA,
+            "",
+            Range::closed(-1e15, 0.0),
+            "stiffness lambda <= 0 (stiff for lambda << 0)",
+        ),
+        ParamSpec::number(
+            "t_end",
+            T_END,
+            "",
+            super::END_TIME,
+            "end time (the exact reference sin(t_end) applies for any value)",
+        ),
     ]
 }
 
@@ -101,8 +98,8 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite value, `lambda > 0` or `t_end <= 0`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let lambda = set.number("lambda", non_positive)?;
-    let t_end = set.number("t_end", check::positive)?;
+    let lambda = set.number("lambda")?;
+    let t_end = set.number("t_end")?;
     Ok(ModelInstance {
         name: "prothero-robinson",
         problem: crate::contact::smooth(ProtheroRobinson { lambda }),
@@ -120,6 +117,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
 mod tests {
     use super::*;
     use crate::catalog::build_model;
+    use crate::params::ParamValue;
     use crate::testset::rober::test_support::{assert_jacobian_matches_fd, settings};
 
     #[test]

@@ -12,7 +12,7 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec, Range};
 use stickslip_solvers::{DenseMatrix, MassMatrix, OdeProblem};
 
 /// One-line summary of the ODE form.
@@ -145,25 +145,31 @@ impl OdeProblem for RoberDae {
 /// Parameters (shared by `rober` and `rober-dae`).
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
+    // Rate constants up to 1e13: transition-state theory bounds a first-order rate
+    // by kT/h = 6e12 1/s at 300 K, and bimolecular rates stay below the diffusion
+    // limit (~1e10 1/(M s)); the bound also keeps k y^2 and the Jacobian's entries
+    // (<= 2k for concentrations <= 1) finite (k2 = 1e300 overflowed at t = 0).
+    let rate = Range::closed(0.0, 1e13);
     vec![
-        ParamSpec {
-            key: "t_end",
-            default: ParamValue::Number(T_END),
-            unit: "",
-            doc: "end time (published: 1e11; the reference applies only there)",
-        },
-        ParamSpec { key: "k1", default: ParamValue::Number(K1), unit: "", doc: "rate constant k1 (published: 0.04)" },
-        ParamSpec { key: "k2", default: ParamValue::Number(K2), unit: "", doc: "rate constant k2 (published: 3e7)" },
-        ParamSpec { key: "k3", default: ParamValue::Number(K3), unit: "", doc: "rate constant k3 (published: 1e4)" },
+        ParamSpec::number(
+            "t_end",
+            T_END,
+            "",
+            super::END_TIME,
+            "end time (published: 1e11; the reference applies only there)",
+        ),
+        ParamSpec::number("k1", K1, "", rate, "rate constant k1 (published: 0.04)"),
+        ParamSpec::number("k2", K2, "", rate, "rate constant k2 (published: 3e7)"),
+        ParamSpec::number("k3", K3, "", rate, "rate constant k3 (published: 1e4)"),
     ]
 }
 
 /// Reads the parameters; returns the kinetics, `t_end` and whether all values are the published ones.
 fn read(set: &mut ParamSet) -> Result<(Rober, f64, bool), ModelError> {
-    let t_end = set.number("t_end", check::positive)?;
-    let k1 = set.number("k1", check::non_negative)?;
-    let k2 = set.number("k2", check::non_negative)?;
-    let k3 = set.number("k3", check::non_negative)?;
+    let t_end = set.number("t_end")?;
+    let k1 = set.number("k1")?;
+    let k2 = set.number("k2")?;
+    let k3 = set.number("k3")?;
     let published = t_end == T_END && k1 == K1 && k2 == K2 && k3 == K3;
     Ok((Rober { k1, k2, k3 }, t_end, published))
 }
@@ -267,6 +273,7 @@ mod tests {
     use super::test_support::{assert_jacobian_matches_fd, settings};
     use super::*;
     use crate::catalog::build_model;
+    use crate::params::ParamValue;
 
     #[test]
     fn rhs_at_initial_state() {

@@ -10,7 +10,7 @@
 
 use crate::catalog::{ModelInstance, Reference};
 use crate::error::ModelError;
-use crate::params::{check, ParamSet, ParamSpec, ParamValue};
+use crate::params::{ParamSet, ParamSpec, Range};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
 
 /// One-line summary.
@@ -69,18 +69,23 @@ impl OdeProblem for Vdpol {
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
     vec![
-        ParamSpec {
-            key: "eps",
-            default: ParamValue::Number(EPS),
-            unit: "",
-            doc: "stiffness parameter eps = 1/mu^2 > 0 (published: 1e-6; the reference applies only there)",
-        },
-        ParamSpec {
-            key: "t_end",
-            default: ParamValue::Number(T_END),
-            unit: "",
-            doc: "end time (published: 2; the reference applies only there)",
-        },
+        // eps = 1/mu^2 down to 1e-12 (mu = 1e6, a thousand times the published
+        // mu = 1e3): a stiffness ratio 1/eps against the O(1) slow time scale
+        // three decades below 1/epsilon of double precision (4.5e15).
+        ParamSpec::number(
+            "eps",
+            EPS,
+            "",
+            Range::closed(1e-12, 1e6),
+            "stiffness parameter eps = 1/mu^2 (published: 1e-6; the reference applies only there)",
+        ),
+        ParamSpec::number(
+            "t_end",
+            T_END,
+            "",
+            super::END_TIME,
+            "end time (published: 2; the reference applies only there)",
+        ),
     ]
 }
 
@@ -89,8 +94,8 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite value, `eps <= 0` or `t_end <= 0`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let eps = set.number("eps", check::positive)?;
-    let t_end = set.number("t_end", check::positive)?;
+    let eps = set.number("eps")?;
+    let t_end = set.number("t_end")?;
     Ok(ModelInstance {
         name: "vdpol",
         problem: crate::contact::smooth(Vdpol { eps }),
@@ -108,6 +113,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
 mod tests {
     use super::*;
     use crate::catalog::build_model;
+    use crate::params::ParamValue;
     use crate::testset::rober::test_support::{assert_jacobian_matches_fd, settings};
 
     #[test]
