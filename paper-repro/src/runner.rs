@@ -93,7 +93,7 @@ impl Grid {
             Grid::Count(n) | Grid::Window { n, .. } => n.max(2),
             Grid::Spacing(dt) => {
                 let n = ((t_end - t0) / dt).round() + 1.0;
-                if !(n <= MAX_SAMPLES as f64) {
+                if n.is_nan() || n > MAX_SAMPLES as f64 {
                     return Err(bad(format!(
                         "a run from {} to {} s sampled every {} s needs {n:e} samples, more than {MAX_SAMPLES}",
                         fmt_num(t0),

@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 /// Cases run by default.
 const CASES: usize = 1500;
 /// Default seed.
-const SEED: u64 = 0x5eed_11_c11;
+const SEED: u64 = 0x0005_eed1_1c11;
 /// A run taking longer than this is a finding (the vectors are built to be cheap).
 const TIMEOUT: Duration = Duration::from_secs(60);
 
