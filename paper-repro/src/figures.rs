@@ -284,8 +284,9 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     }
     let method = args.method.as_deref().unwrap_or(DEFAULT_METHOD);
     let info = registry::method_info(method).map_err(CliError::Setup)?;
-    // Build both instances first so that bad keys, values and methods are refused
-    // before the output directory is touched.
+    // Build both instances first so that bad keys, values, methods, tolerances and
+    // run lengths (samples every SAMPLE_DT) are refused before the output
+    // directory is touched.
     let settings = |phase: &str, t_end: &str| -> Vec<(String, String)> {
         let mut s = vec![("phase".to_string(), phase.to_string()), ("t_end".to_string(), t_end.to_string())];
         s.extend(user.iter().cloned());
@@ -299,6 +300,7 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
         let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
         method_for(info.name, "grinder (phase 2, formulation=dae)", is_dae)?;
         let opts = solver_options(args.rtol, args.atol, &args.solver, &inst)?;
+        Grid::Spacing(SAMPLE_DT).count(inst.t0, inst.t_end)?;
         runs.push((inst, opts));
     }
     let (rtol, atol) = (runs[0].1.rtol, AtolOut::from(&runs[0].1.atol));
@@ -397,16 +399,15 @@ pub fn run(args: &FiguresArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
-    println!(
+    staging.commit(Some("manifest.json"))?;
+    crate::outln!(
         "figures: wrote fig5..fig8 (.png, .svg, .csv) and manifest.json to {} (method {}, rtol {}, {} + {} samples)",
         args.out.display(),
         info.name,
         fmt_num(rtol),
         r1.samples.len(),
         r2.samples.len()
-    );
-    Ok(())
+    )
 }
 
 fn make_run<'a>(phase: u8, figures: [&'static str; 2], r: &'a ModelRun, timing: bool) -> RunManifest<'a> {
