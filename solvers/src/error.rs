@@ -56,6 +56,20 @@ pub enum SolverError {
         /// Time reached.
         t: f64,
     },
+    /// An explicit method found the problem stiff: its step was held at the stability
+    /// boundary on the negative real axis by the estimated `h|λ|` on 15 tests in a
+    /// row (Hairer's DOPRI5 test); a stiff method should be used instead.
+    #[error("problem is stiff for an explicit method at t = {t:e} (h = {h:e}, h|lambda| ~ {h_lambda:.3} against its stability boundary {boundary:.3}); use a stiff method such as rodas5p, radau5 or bdf")]
+    Stiff {
+        /// Time reached.
+        t: f64,
+        /// The step size at the last positive test.
+        h: f64,
+        /// The estimated `h|λ|` of the last positive test.
+        h_lambda: f64,
+        /// The method's stability boundary on the negative real axis.
+        boundary: f64,
+    },
     /// An interpolation was asked for outside the last step.
     #[error("interpolation at t = {t:e} outside the last step [{t_lo:e}, {t_hi:e}]")]
     OutsideStep {
@@ -91,7 +105,8 @@ impl SolverError {
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }
             | Self::NonFinite { t }
-            | Self::Zeno { t, .. } => Some(t),
+            | Self::Zeno { t, .. }
+            | Self::Stiff { t, .. } => Some(t),
             _ => None,
         }
     }

@@ -3,6 +3,22 @@
 //!
 //! Explicit methods take `M y' = f` only with a non-singular diagonal mass matrix
 //! (applied as `M⁻¹ f`); a singular or general mass matrix is refused at construction.
+//!
+//! **Stiffness detection** (on by default, [`ErkOptions::detect_stiffness`]): on a stiff
+//! problem an explicit method's step is held at its stability boundary, where the error
+//! estimate no longer controls the fast modes well; in a hybrid run the resulting noise
+//! fires spurious switches. After every accepted step the test of Hairer's DOPRI5
+//! (Hairer, Nørsett & Wanner I, IV.2 and the code's header) estimates
+//! `h|λ| ≈ h ‖k_s - k_{s-1}‖ / ‖y1 - Y_{s-1}‖` from the last two stages, both taken at
+//! `t + h` (`Y_{s-1}` the argument of the stage before last, the last one at `y1`): a
+//! difference quotient of `f` along the dominant direction, so no extra RHS call. A value
+//! above the tableau's [`ErkTableau::stiffness_threshold`] (just inside its stability
+//! boundary on the negative real axis) is a positive test; six negative tests in a row
+//! clear the count, and the fifteenth positive one stops the integration with
+//! [`SolverError::Stiff`] at the start of that step. Hairer runs the test only every
+//! `NSTIFF` = 1000 steps until it first fires; here it runs on every accepted step
+//! (two norms and one copy of the state, no RHS call), so that a stiff run fails after
+//! some tens of steps rather than a thousand.
 
 pub mod dopri5;
 pub mod tableau;
@@ -22,12 +38,41 @@ use crate::stepper::{all_finite, check_dense_request, check_state, field_accesso
 /// Largest number of stages of any registered explicit tableau.
 pub const MAX_STAGES: usize = 16;
 
+/// Positive stiffness tests (counted since the last clearing) that declare the problem stiff (Hairer's 15).
+const STIFF_TESTS: usize = 15;
+/// Consecutive negative tests that clear the count (Hairer's 6).
+const NONSTIFF_TESTS: usize = 6;
+
+/// Options of the explicit Runge–Kutta stepper beyond [`Options`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ErkOptions {
+    /// Stop with [`SolverError::Stiff`] when the problem is found stiff (see the module
+    /// documentation). On by default; `false` lets the method grind on at its stability
+    /// limit, which is correct only at tolerances tight enough for its error estimate to
+    /// hold the fast modes, and slow.
+    pub detect_stiffness: bool,
+}
+
+impl Default for ErkOptions {
+    fn default() -> Self {
+        Self { detect_stiffness: true }
+    }
+}
+
+/// Hairer's stiffness test state: positive tests since the last clearing, negative ones in a row.
+#[derive(Debug, Clone, Copy, Default)]
+struct StiffnessCount {
+    positive: usize,
+    negative: usize,
+}
+
 /// An explicit Runge–Kutta integrator for problem `P` running one tableau.
 #[derive(Debug)]
 pub struct Erk<P> {
     problem: P,
     tab: &'static ErkTableau,
     opts: Options,
+    erk_opts: ErkOptions,
     n: usize,
     inv_mass: Option<Vec<f64>>,
     t: f64,
@@ -43,6 +88,9 @@ pub struct Erk<P> {
     k0_prev: Vec<f64>,
     ytmp: Vec<f64>,
     err: Vec<f64>,
+    /// Argument of the stage before last (for the stiffness test).
+    y_stiff: Vec<f64>,
+    stiffness: StiffnessCount,
     weights: ErrorWeights,
     controller: PiController,
     stats: Stats,
@@ -50,11 +98,33 @@ pub struct Erk<P> {
 }
 
 impl<P: OdeProblem> Erk<P> {
-    /// A stepper at `(t0, y0)`.
+    /// A stepper at `(t0, y0)` with the default [`ErkOptions`] (stiffness detection on).
     ///
     /// # Errors
     /// Invalid options or state, or a mass matrix an explicit method cannot take.
     pub fn new(problem: P, tab: &'static ErkTableau, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
+        Self::with_options(problem, tab, t0, y0, opts, ErkOptions::default())
+    }
+
+    /// A stepper at `(t0, y0)` with explicit-method options.
+    ///
+    /// # Errors
+    /// Invalid options or state, a mass matrix an explicit method cannot take, or
+    /// stiffness detection asked of a tableau without a stage pair for it.
+    pub fn with_options(
+        problem: P,
+        tab: &'static ErkTableau,
+        t0: f64,
+        y0: &[f64],
+        opts: Options,
+        erk_opts: ErkOptions,
+    ) -> Result<Self> {
+        if erk_opts.detect_stiffness && tab.stiffness_stage().is_none() {
+            return Err(SolverError::InvalidOption(format!(
+                "{} has no stage pair for stiffness detection; switch it off",
+                tab.name
+            )));
+        }
         let n = problem.dim();
         opts.validate(n)?;
         check_state(n, t0, y0)?;
@@ -76,6 +146,7 @@ impl<P: OdeProblem> Erk<P> {
             tab,
             weights: ErrorWeights::new(opts.rtol, opts.atol_vector(n)),
             opts,
+            erk_opts,
             n,
             inv_mass,
             t: t0,
@@ -90,6 +161,8 @@ impl<P: OdeProblem> Erk<P> {
             k0_prev: vec![0.0; n],
             ytmp: vec![0.0; n],
             err: vec![0.0; n],
+            y_stiff: vec![0.0; if erk_opts.detect_stiffness { n } else { 0 }],
+            stiffness: StiffnessCount::default(),
             controller: PiController::default(),
             stats: Stats::default(),
             steps_this_run: 0,
@@ -109,6 +182,42 @@ impl<P: OdeProblem> Erk<P> {
                 *o *= m;
             }
         }
+    }
+
+    /// Hairer's stiffness test on a step of size `h` that passed the error test (see
+    /// the module documentation). Stiffness is a property of the problem, so the
+    /// count survives restarts (a hybrid run restarts at every switch).
+    ///
+    /// # Errors
+    /// [`SolverError::Stiff`] at the fifteenth positive test; the step is not taken.
+    fn stiffness_test(&mut self, h: f64) -> Result<()> {
+        let n = self.n;
+        let Some(j) = self.tab.stiffness_stage() else { return Ok(()) };
+        let (k_prev, k_last) = (&self.k[j * n..(j + 1) * n], &self.k[(j + 1) * n..(j + 2) * n]);
+        let (mut num, mut den) = (0.0, 0.0);
+        for (((a, b), y1), ys) in k_last.iter().zip(k_prev).zip(&self.y_new).zip(&self.y_stiff) {
+            num += (a - b) * (a - b);
+            den += (y1 - ys) * (y1 - ys);
+        }
+        // den = 0: the two stages coincide (for instance f constant), no information.
+        if den == 0.0 {
+            return Ok(());
+        }
+        let h_lambda = h * (num / den).sqrt();
+        let count = &mut self.stiffness;
+        if h_lambda > self.tab.stiffness_threshold {
+            count.negative = 0;
+            count.positive += 1;
+            if count.positive >= STIFF_TESTS {
+                return Err(SolverError::Stiff { t: self.t, h, h_lambda, boundary: self.tab.stability_boundary });
+            }
+        } else {
+            count.negative += 1;
+            if count.negative >= NONSTIFF_TESTS {
+                count.positive = 0;
+            }
+        }
+        Ok(())
     }
 
     fn restart(&mut self, t0: f64) -> Result<()> {
@@ -200,6 +309,9 @@ impl<P: OdeProblem> Stepper for Erk<P> {
                     }
                 }
                 self.eval(self.t + tab.c[i] * h, i, true);
+                if i + 2 == s && self.erk_opts.detect_stiffness {
+                    self.y_stiff.copy_from_slice(&self.ytmp);
+                }
             }
             // For FSAL tableaus the last stage argument is y1 itself.
             if tab.fsal {
@@ -237,6 +349,9 @@ impl<P: OdeProblem> Stepper for Erk<P> {
                 }
                 self.h = h * self.controller.reject(err, k_exp);
                 continue;
+            }
+            if self.erk_opts.detect_stiffness {
+                self.stiffness_test(h)?;
             }
             self.stats.steps += 1;
             self.t_prev = self.t;
@@ -359,6 +474,77 @@ mod tests {
         // FSAL: 6 new RHS calls per attempted step, plus 1 at start and 1 for the initial-step guess.
         assert_eq!(st.rhs_evals, 2 + 6 * (st.steps + st.rejected));
         assert_eq!((st.jac_evals, st.lu_decomps), (0, 0));
+    }
+
+    /// Prothero–Robinson `y' = λ (y - sin t) + cos t`, exact solution `sin t` from `y(0) = 0`.
+    struct ProtheroRobinson(f64);
+    impl OdeProblem for ProtheroRobinson {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = self.0 * (y[0] - t.sin()) + t.cos();
+        }
+    }
+
+    const ERKS: [&ErkTableau; 2] = [&dopri5::DOPRI5, &tsit5::TSIT5];
+
+    #[test]
+    fn stiff_problem_is_refused_early_with_the_exact_h_lambda() {
+        // λ = -1e4 over [0, 10]: a stiff problem (an explicit method needs ~3e4 steps,
+        // set by stability alone). For a scalar linear f the test's difference quotient
+        // is exactly λ, so the reported h|λ| must be h·1e4 to rounding, and above the
+        // threshold; the fifteenth positive test comes after at least 15 accepted steps
+        // and, the step being stability-bound from the start, within a few hundred.
+        for tab in ERKS {
+            for rtol in [1e-3, 1e-6, 1e-9] {
+                let mut s = Erk::new(ProtheroRobinson(-1e4), tab, 0.0, &[0.0], Options::new(rtol, rtol)).unwrap();
+                let err = integrate_to(&mut s, 10.0).unwrap_err();
+                let SolverError::Stiff { t, h, h_lambda, boundary } = err else {
+                    panic!("{} rtol {rtol:e}: {err}", tab.name)
+                };
+                assert_eq!(err.time_reached(), Some(t));
+                assert_eq!((s.t(), boundary), (t, tab.stability_boundary));
+                assert!((h_lambda / (h * 1e4) - 1.0).abs() < 1e-6, "{}: h|λ| {h_lambda} for h {h}", tab.name);
+                assert!(h_lambda > tab.stiffness_threshold);
+                let steps = s.stats().steps;
+                assert!((15..500).contains(&steps), "{} rtol {rtol:e}: stiff after {steps} steps", tab.name);
+                assert!(s.y()[0].is_finite() && (s.y()[0] - t.sin()).abs() < 1e3 * rtol, "{}", tab.name);
+            }
+        }
+    }
+
+    #[test]
+    fn stiffness_detection_can_be_switched_off() {
+        // The same stiff problem with detection off runs to the end at the stability
+        // limit: about 10 s · 1e4 / 3.3 = 3e4 steps, and is accurate (the solution is smooth).
+        for tab in ERKS {
+            let opts = Options::new(1e-6, 1e-6);
+            let off = ErkOptions { detect_stiffness: false };
+            let mut s = Erk::with_options(ProtheroRobinson(-1e4), tab, 0.0, &[0.0], opts, off).unwrap();
+            integrate_to(&mut s, 10.0).unwrap();
+            assert!((s.y()[0] - 10f64.sin()).abs() < 1e-5, "{}: {}", tab.name, s.y()[0]);
+            let steps = s.stats().steps;
+            assert!(steps > 25_000, "{}: {steps} steps, expected the stability limit", tab.name);
+        }
+    }
+
+    #[test]
+    fn stiffness_detection_never_fires_on_non_stiff_problems() {
+        // Harmonic oscillator plus Riccati (λ = ±i, -2y) over 50 time units and
+        // non-stiff Prothero–Robinson (λ = -1) over 20: the step is set by accuracy,
+        // h|λ| stays well below the boundary at every tolerance (the exact solutions
+        // say the answers are right too).
+        for tab in ERKS {
+            for rtol in [1e-2, 1e-3, 1e-5, 1e-7, 1e-9, 1e-11] {
+                let mut s = Erk::new(Mixed, tab, 0.0, &[1.0, 0.0, 1.0], Options::new(rtol, rtol)).unwrap();
+                integrate_to(&mut s, 50.0).unwrap_or_else(|e| panic!("{} rtol {rtol:e}: {e}", tab.name));
+                assert!(max_err(s.y(), 50.0) < 1e4 * rtol, "{} rtol {rtol:e}", tab.name);
+                let mut s = Erk::new(ProtheroRobinson(-1.0), tab, 0.0, &[0.0], Options::new(rtol, rtol)).unwrap();
+                integrate_to(&mut s, 20.0).unwrap_or_else(|e| panic!("{} PR rtol {rtol:e}: {e}", tab.name));
+                assert!((s.y()[0] - 20f64.sin()).abs() < 1e3 * rtol, "{} PR rtol {rtol:e}", tab.name);
+            }
+        }
     }
 
     #[test]

@@ -27,6 +27,15 @@ pub struct ErkTableau {
     pub fsal: bool,
     /// Dense-output polynomial rows `B_r` (coefficient of `θ^(r+1)`).
     pub dense: &'static [&'static [f64]],
+    /// Length of the stability interval on the negative real axis: `|R(x)| ≤ 1` for
+    /// `x ∈ [-stability_boundary, 0]`, with `R` the stability polynomial (checked
+    /// against `R` in the tests).
+    pub stability_boundary: f64,
+    /// Stiffness test threshold: a step whose estimated `h|λ|` exceeds it counts as
+    /// held at the stability boundary. Just inside [`Self::stability_boundary`], as
+    /// Hairer's 3.25 for DOPRI5 (boundary 3.3066), so that steps hovering at the
+    /// boundary register.
+    pub stiffness_threshold: f64,
 }
 
 impl ErkTableau {
@@ -34,6 +43,15 @@ impl ErkTableau {
     #[must_use]
     pub fn stages(&self) -> usize {
         self.b.len()
+    }
+
+    /// The stage before the last when both are evaluated at `t + h` and the last one
+    /// at `y1` (FSAL with a repeated node 1, as DOPRI5 and Tsit5): the pair whose
+    /// difference estimates `h|λ|` for the stiffness test at no extra RHS call.
+    #[must_use]
+    pub fn stiffness_stage(&self) -> Option<usize> {
+        let s = self.stages();
+        (self.fsal && s >= 2 && self.c[s - 2] == 1.0 && self.c[s - 1] == 1.0).then_some(s - 2)
     }
 
     /// `b_i(θ)` for every stage.
@@ -102,6 +120,40 @@ mod tests {
             tab.dense_weights(0.0, &mut w);
             assert!(w.iter().all(|&v| v == 0.0));
         }
+    }
+
+    /// Coefficients `r_k = bᵀ A^(k-1) 1` of the stability polynomial `R(z) = Σ r_k z^k`.
+    fn stability_polynomial(tab: &ErkTableau) -> Vec<f64> {
+        let s = tab.stages();
+        let mut v = vec![1.0; s];
+        let mut coeffs = vec![1.0];
+        for _ in 0..s {
+            coeffs.push(tab.b.iter().zip(&v).map(|(b, x)| b * x).sum());
+            v = (0..s).map(|i| tab.a[i].iter().zip(&v).map(|(a, x)| a * x).sum()).collect();
+        }
+        coeffs
+    }
+
+    #[test]
+    fn stability_boundary_is_the_end_of_the_real_stability_interval() {
+        // The boundary is where |R(x)| first exceeds 1 on the negative real axis,
+        // R from the tableau (computed independently with mpmath at 30 digits:
+        // DOPRI5 3.306567892634946, Tsit5 3.506846993804948; Hairer, Norsett &
+        // Wanner I, IV.2 quote 3.3 for DOPRI5).
+        for tab in ALL {
+            let r = stability_polynomial(tab);
+            let rz = |x: f64| r.iter().rev().fold(0.0, |acc, c| acc * x + c);
+            let b = tab.stability_boundary;
+            let inside = (0..=1000).all(|i| rz(-b * f64::from(i) / 1000.0).abs() <= 1.0 + 1e-12);
+            assert!(inside, "{}: |R| > 1 inside [-{b}, 0]", tab.name);
+            assert!((rz(-b).abs() - 1.0).abs() < 1e-12, "{}: |R(-b)| = {}", tab.name, rz(-b).abs());
+            assert!(rz(-b * (1.0 + 1e-6)).abs() > 1.0, "{}: stable beyond the boundary", tab.name);
+            // The threshold sits just inside, as Hairer's 3.25 for DOPRI5 does (98.3 %).
+            let ratio = tab.stiffness_threshold / b;
+            assert!((0.97..1.0).contains(&ratio), "{}: threshold at {ratio} of the boundary", tab.name);
+            assert!(tab.stiffness_stage().is_some(), "{}: no stage pair for the stiffness test", tab.name);
+        }
+        assert_eq!(DOPRI5.stiffness_threshold, 3.25, "Hairer's DOPRI5 value");
     }
 
     #[test]

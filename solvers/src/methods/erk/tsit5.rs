@@ -36,6 +36,8 @@ pub static TSIT5: ErkTableau = ErkTableau {
     ],
     c: &[0.0, 0.161, 0.327, 0.9, 0.9800255409045097, 1.0, 1.0],
     fsal: true,
+    stability_boundary: 3.506846993804948,
+    stiffness_threshold: 3.45,
     dense: &[
         &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         &[
