@@ -22,6 +22,8 @@ use stickslip_solvers::{
     SolverError, Stats, Stepper,
 };
 
+use stickslip_solvers::methods::erk::{dopri5::DOPRI5, tsit5::TSIT5, Erk, ErkOptions};
+
 use ContactMode::{PlateauPlus, SlipPlus, SlipPlusHeld, Stick};
 
 /// The falling-friction grinder (F0 = 1200 N, every other value the paper's).
@@ -36,11 +38,23 @@ struct Run {
     y_end: Vec<f64>,
 }
 
+/// Runs `method` on the hybrid grinder. The explicit methods run with their stiffness
+/// detection switched off: the grinder is stiff (the chuck, c2/m2 = 5e6 1/s), and by
+/// default they refuse it (`explicit_methods_refuse_the_stiff_grinder`); here they serve
+/// as an independent family at tolerances tight enough to hold the fast mode.
 fn run(p: &GrinderParams, method: &str, rtol: f64, atol: f64, t_end: f64, samples: &[f64]) -> Run {
     let sys = GrinderHybrid::new(p).unwrap();
     let n = sys.dim();
     let opts = Options::new(rtol, atol).with_max_steps(2_000_000);
-    let mut s = registry::build(method, sys, 0.0, &vec![0.0; n], opts).unwrap();
+    let y0 = vec![0.0; n];
+    let mut s: Box<dyn Stepper<Problem = GrinderHybrid>> = match method {
+        "dopri5" | "tsit5" => {
+            let tab = if method == "dopri5" { &DOPRI5 } else { &TSIT5 };
+            let off = ErkOptions { detect_stiffness: false };
+            Box::new(Erk::with_options(sys, tab, 0.0, &y0, opts, off).unwrap())
+        }
+        _ => registry::build(method, sys, 0.0, &y0, opts).unwrap(),
+    };
     let out = run_hybrid(&mut s, t_end, samples, &HybridOptions::default())
         .unwrap_or_else(|e| panic!("{method} rtol {rtol:e}: {e}"));
     Run { out, steps: s.stats().steps, sys: s.problem().clone(), y_end: s.y().to_vec() }
@@ -209,6 +223,36 @@ fn methods_agree_to_their_tolerance() {
             assert!((a.stick - b.stick).abs() < tol, "{method}: stick {} vs {}", a.stick, b.stick);
         }
         eprintln!("{method}: {} steps, period error {:.2e} s", r.steps, c[1].period - reference[1].period);
+    }
+}
+
+/// With their default options the explicit methods refuse the grinder: Hairer's
+/// stiffness test (solvers/src/methods/erk) finds every step held at the stability
+/// boundary by the chuck's fast mode. Before it they took ~6.9e5 stability-bound steps
+/// at any rtol and chattered (`simulate --model grinder --method dopri5 --rtol 1e-3
+/// --atol 1e-7`: 2376 switches instead of 38; tsit5 4405, and tsit5 still chattered at
+/// rtol 1e-8). The failure must be the typed `Stiff`, early: measured (release CLI) at
+/// t = 0.04751 s for both methods and rtol 1e-3..1e-10, within 0.1 ms of the first
+/// slip at t = 0.0475 s, with h|λ| at 3.26..4.87 (boundaries 3.31, 3.51). The bound
+/// asserted: before the end of that first slip (0.0628 s), t < 0.06 s, and fewer than 5000 steps.
+#[test]
+fn explicit_methods_refuse_the_stiff_grinder() {
+    let p = GrinderParams::default();
+    for method in ["dopri5", "tsit5"] {
+        for (rtol, atol) in [(1e-3, 1e-7), (1e-6, 1e-8), (1e-10, 1e-14)] {
+            let sys = GrinderHybrid::new(&p).unwrap();
+            let n = sys.dim();
+            let mut s = registry::build(method, sys, 0.0, &vec![0.0; n], Options::new(rtol, atol)).unwrap();
+            let err = run_hybrid(&mut s, 1.0, &[], &HybridOptions::default()).unwrap_err();
+            let SolverError::Stiff { t, h, h_lambda, boundary } = err else { panic!("{method} rtol {rtol:e}: {err}") };
+            eprintln!(
+                "{method} rtol {rtol:e}: stiff at t = {t:.6} s, h = {h:.2e}, h|λ| = {h_lambda:.3}, {} steps",
+                s.stats().steps
+            );
+            assert!(h_lambda > 0.95 * boundary && h_lambda < 2.0 * boundary, "{method}: h|λ| {h_lambda}");
+            assert!(t < 0.06, "{method} rtol {rtol:e}: declared stiff only at t = {t}");
+            assert!(s.stats().steps < 5_000, "{method} rtol {rtol:e}: {} steps", s.stats().steps);
+        }
     }
 }
 

@@ -29,7 +29,9 @@ fn coulomb_belt_event_times_match_the_closed_form() {
     let cycle = coulomb_cycle(M, K, VDR, FS, FK);
     // First stick: from x = 0 to x = fs/k at speed vdr.
     let first_stick = FS / K / VDR;
-    for method in ["dopri5", "rodas5p", "rodas4"] {
+    // ros3p included: the belt's modes are linear with constant coefficients, where its
+    // published error estimate vanished (2 switches instead of 10, x(4) off by 100 %).
+    for method in ["dopri5", "rodas5p", "rodas4", "ros3p"] {
         let (sw, _) = run(method, 1e-10, 4.0, &[]);
         assert!(sw.len() >= 10, "{method}: {sw:?}");
         assert_eq!(sw[0].from, BeltMode::Stick);

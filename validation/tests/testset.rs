@@ -215,14 +215,10 @@ fn error_control_works_on_a_linear_autonomous_system() {
     // an error of the order of the tolerance: we require <= 10 rtol (measured: rodas4
     // 3.9e-3 rtol, rodas5p 9e-5..1e-3 rtol).
     //
-    // ros3p is the exception, by construction of the published pair (Lang & Verwer
-    // 2001): its error estimate is identically zero on every linear autonomous
-    // problem. With α21 = 1 and γ21 = -1 the second stage repeats the first (k2 = k1
-    // when f(y) = A y), and m - m̂ = (-0.1132, -0.4226, 0) then cancels exactly
-    // (-0.1132 u1 - 0.4226 u2 with u2 = (γ - 1)/γ u1 = -0.268 u1): main and embedded
-    // formulas share one stability function, so the controller grows h at its
-    // maximum rate. The test asserts that documented degeneracy for ros3p (so that a
-    // change of its coefficients is noticed) and error control for every other method.
+    // ros3p included: its published embedded pair shares the main formula's stability
+    // function, so its estimate was identically zero here (a handful of maximal-growth
+    // steps whatever rtol); the estimate now uses a fourth stage
+    // (solvers/src/methods/rosenbrock/ros3p.rs) and must control the error like the others.
     let sys = LinearSystem::non_stiff();
     let y0 = sys.y0();
     let exact = sys.exact(10.0, &y0);
@@ -239,11 +235,6 @@ fn error_control_works_on_a_linear_autonomous_system() {
                 err / rtol,
                 s.stats().steps
             );
-            if m.name == "ros3p" {
-                // Degenerate estimate: a handful of maximal-growth steps whatever rtol is.
-                assert!(s.stats().steps <= 10 && s.stats().rejected == 0, "ros3p's linear degeneracy changed");
-                continue;
-            }
             if err > 10.0 * rtol {
                 wrong.push(format!("{} rtol {rtol:e}: error {err:.3e} in {} steps", m.name, s.stats().steps));
             }
