@@ -58,11 +58,9 @@ impl HybridSystem for Oscillator {
 #[test]
 fn oscillator_zero_crossings_with_direction_and_restarts() {
     use std::f64::consts::PI;
-    // Every registered method, except ROS3P: its embedded estimate vanishes identically
-    // on linear constant-coefficient problems (both formulas share one stability
-    // function), so it takes steps far too long for this oscillator; it is exercised on
-    // the non-linear problems below.
-    for method in registry::methods().map(|m| m.name).filter(|&m| m != "ros3p") {
+    // Every registered method (ROS3P included since its error estimate no longer
+    // vanishes on linear constant-coefficient problems, solvers/src/methods/rosenbrock/ros3p.rs).
+    for method in registry::methods().map(|m| m.name) {
         let method: &str = method;
         // Limited by the global error of the solution at rtol 1e-12 over three periods,
         // not by the root finder (|x'| = 1 at the roots): about 1e-11 for the methods of

@@ -71,7 +71,6 @@ fn predicted(n_steps: usize, s: usize, extra_rhs_per_step: usize) -> Stats {
     Stats {
         steps: n_steps,
         rejected: 0,
-        error_test_failures: 0,
         rhs_evals: 1 + n_steps * (s + extra_rhs_per_step),
         jac_evals: n_steps,
         lu_decomps: n_steps,
