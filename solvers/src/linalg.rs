@@ -230,6 +230,38 @@ impl Lu {
         self.factor()
     }
 
+    /// The sign (`1.0` or `-1.0`) of the determinant of the last factorised matrix:
+    /// the signs of `U`'s pivots times the parity of the row permutation (radau5's
+    /// test for a real eigenvalue beyond its pole, `radau5/mod.rs`).
+    #[must_use]
+    pub fn det_sign(&self) -> f64 {
+        debug_assert!(self.factored, "det_sign before factor");
+        let n = self.lu.nrows;
+        // Parity = (n - cycles) mod 2; a cycle is counted at its smallest index.
+        let mut odd = false;
+        let mut cycles = 0usize;
+        for i in 0..n {
+            if self.lu[(i, i)] < 0.0 {
+                odd = !odd;
+            }
+            let mut j = self.perm[i];
+            while j > i {
+                j = self.perm[j];
+            }
+            if j == i {
+                cycles += 1;
+            }
+        }
+        if (n - cycles) % 2 == 1 {
+            odd = !odd;
+        }
+        if odd {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
     /// Solves `A x = b` in place (`b` becomes `x`) with the last factorisation.
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         debug_assert!(self.factored, "solve before factor");
@@ -249,6 +281,23 @@ impl Lu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn determinant_sign_counts_pivots_and_row_swaps() {
+        // det [[0, 1], [1, 0]] = -1 (one row swap, positive pivots); det [[2, 0], [0, -3]] = -6;
+        // det [[0, 2, 0], [0, 0, 3], [1, 0, 0]] = 6 (a 3-cycle: an even permutation).
+        let cases: [(&[&[f64]], f64); 3] = [
+            (&[&[0.0, 1.0], &[1.0, 0.0]], -1.0),
+            (&[&[2.0, 0.0], &[0.0, -3.0]], -1.0),
+            (&[&[0.0, 2.0, 0.0], &[0.0, 0.0, 3.0], &[1.0, 0.0, 0.0]], 1.0),
+        ];
+        for (rows, sign) in cases {
+            let a = DenseMatrix::from_rows(rows);
+            let mut lu = Lu::new(a.nrows());
+            lu.factor_from(&a).unwrap();
+            assert_eq!(lu.det_sign(), sign, "{rows:?}");
+        }
+    }
 
     #[test]
     fn solves_a_small_system_with_pivoting() {

@@ -262,3 +262,95 @@ fn rober_dae_agrees_with_rober() {
 
 // The oscillator zero-crossing check runs for every registered method (radau5 included)
 // in solvers/tests/events.rs.
+
+/// The accuracy bar of the stiff-method matrix: every component within
+/// `100 (atol + rtol |ref|)` of the reference.
+fn within_matrix_bar(y: &[f64], reference: &[f64], rtol: f64, atol: f64) -> f64 {
+    y.iter().zip(reference).map(|(y, r)| (y - r).abs() / (atol + rtol * r.abs())).fold(0.0, f64::max)
+}
+
+#[test]
+fn rober_at_loose_tolerances_stays_on_the_solution() {
+    // Reference: the Test Set's y(1e11) (models/src/testset/rober.rs). At these tolerances
+    // atol exceeds y1 (~1e-8) and y2 (~1e-13) at late times; with κ = 0.03 against the
+    // tolerance the Newton error (~κ atol) exceeded the step's estimated error by 5-10x,
+    // pushed y1 negative, and the negative branch of ROBER blows up (y1 = -3.8e6 at
+    // rtol 1e-3, atol 1e-6 before the fix, exit 0). Measured after: at most 3.5e-7 of
+    // the bar at (1e-2, 1e-5), (1e-3, 1e-6), (1e-4, 1e-4).
+    let inst = model("rober");
+    let reference = inst.reference.as_ref().unwrap().y.clone();
+    for (rtol, atol) in [(1e-2, 1e-5), (1e-3, 1e-6), (1e-4, 1e-4)] {
+        let inst = model("rober");
+        let mut s = registry::build(METHOD, inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol)).unwrap();
+        integrate_to(&mut s, inst.t_end).unwrap();
+        let w = within_matrix_bar(s.y(), &reference, rtol, atol);
+        println!("radau5 ROBER rtol {rtol:.0e} atol {atol:.0e}: {:?}, {w:.2e} of the bar", s.y());
+        assert!(w <= 1.0, "rtol {rtol:e} atol {atol:e}: {:?} vs {reference:?}", s.y());
+    }
+}
+
+#[test]
+fn rober_dae_with_atol_below_the_rounding_of_its_constraint() {
+    // y3 comes from 0 = y1 + y2 + y3 - 1, whose rounding (~1.1e-16 with y1 ~ 1) is far
+    // above atol = 1e-17 while y3 is small; before the rounding floor the error
+    // estimate of y3 stayed at 6.3 for every h and Newton stalled at Θ = 0.5
+    // (NewtonDivergence at t = 4.4e-5). Reference: the Test Set's y(1e11), the same
+    // solution as the ODE form; the matrix bar with the atol asked for.
+    let reference = model("rober-dae").reference.unwrap().y;
+    for (rtol, atol) in [(1e-10, 1e-17), (1e-12, 1e-18), (1e-10, 1e-20)] {
+        let inst = model("rober-dae");
+        let mut s = registry::build(METHOD, inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol)).unwrap();
+        integrate_to(&mut s, inst.t_end).unwrap_or_else(|e| panic!("rtol {rtol:e} atol {atol:e}: {e}"));
+        let w = within_matrix_bar(s.y(), &reference, rtol, atol);
+        println!("radau5 ROBER-DAE rtol {rtol:.0e} atol {atol:.0e}: {:?}, {w:.2e} of the bar", s.y());
+        assert!(w <= 1.0, "rtol {rtol:e} atol {atol:e}: {:?} vs {reference:?}", s.y());
+    }
+}
+
+#[test]
+fn breakaway_against_a_strongly_falling_friction_law() {
+    // F0 = 1e5 N with the falling law: at breakaway dF/dv = -F0 A B = -2.4e7 N s/m, a
+    // growing mode λ ≈ +1.1e5 /s. The first step after the restart (h = 1e-4, hλ ≈ 11,
+    // beyond the pole γ = 3.64 of the stability function) returned v1 < 0 with an
+    // estimate of 0.84 (the embedded estimate vanishes for |hλ| → ∞ in every
+    // direction), and the run died of step-size underflow at t = 4.989. The
+    // expected switch times come from bdf, an independent method, at rtol 1e-8.
+    let p = stickslip_models::grinder::params::GrinderParams {
+        friction: stickslip_models::grinder::params::FrictionKind::Falling,
+        f0: 1e5,
+        ..Default::default()
+    };
+    let switches = |method: &str, rtol: f64| {
+        let sys = stickslip_models::grinder::hybrid::GrinderHybrid::new(&p).unwrap();
+        let n = sys.dim();
+        let mut s = registry::build(method, sys, 0.0, &vec![0.0; n], Options::new(rtol, 1e-8 * rtol / 1e-6)).unwrap();
+        let out = stickslip_solvers::run_hybrid(&mut s, 20.0, &[], &stickslip_solvers::HybridOptions::default())
+            .unwrap_or_else(|e| panic!("{method}: {e}"));
+        out.switches.iter().map(|w| w.t).collect::<Vec<f64>>()
+    };
+    let reference = switches("bdf", 1e-8);
+    let got = switches(METHOD, 1e-6);
+    println!("radau5 switches {got:?}\n   bdf switches {reference:?}");
+    assert_eq!(got.len(), reference.len());
+    assert!(got.len() >= 4, "{got:?}");
+    for (a, b) in got.iter().zip(&reference) {
+        assert!((a - b).abs() <= 1e-4, "switch at {a} vs bdf {b}");
+    }
+}
+
+#[test]
+fn rejections_are_error_test_or_newton_failures() {
+    // Every rejection on these problems is an error-test failure or a Newton failure
+    // (no singular matrix, no growing mode beyond the pole), so the two counters must
+    // add up to `rejected`; VDPOL's jumps give error-test failures at every rtol.
+    for name in ["vdpol", "hires", "orego"] {
+        for rtol in [1e-4, 1e-8] {
+            let (.., st) = run(name, rtol);
+            println!("radau5 {name} rtol {rtol:.0e}: {st:?}");
+            assert_eq!(st.rejected, st.error_test_failures + st.newton_failures, "{name} rtol {rtol:e}: {st:?}");
+            if name == "vdpol" {
+                assert!(st.error_test_failures > 0, "{st:?}");
+            }
+        }
+    }
+}

@@ -28,7 +28,16 @@
 //! - Convergence rate `Θ_k = ‖ΔW_k‖/‖ΔW_{k-1}‖` (from the third iteration on the
 //!   geometric mean of the last two quotients), `η = Θ/(1 - Θ)`; the first iteration of
 //!   a step uses `η = max(η_prev, u)^0.8` from the previous step. Stop when
-//!   `η ‖ΔW_k‖ ≤ κ`, `κ = max(10 u / rtol, min(0.03, rtol^½))` (RADAU5's FNEWT).
+//!   `η ‖ΔW_k‖ ≤ κ · min(1, err_prev)`, never below `10 u / rtol`, with
+//!   `κ = max(10 u / rtol, min(0.03, rtol^½))` (RADAU5's FNEWT) and `err_prev` the last
+//!   accepted error estimate (1 after a restart). RADAU5 holds the iteration error at
+//!   `κ` times the *tolerance*; where the estimate lies far below the tolerance (steps
+//!   limited by Newton convergence, not accuracy) that lets the iteration error, which
+//!   no estimate sees, dominate the step. On ROBER at rtol 1e-3, atol 1e-6 it was 5-10
+//!   times the estimated error in y1 (~2e-8, below atol), pushed y1 negative, and the
+//!   negative branch of ROBER blows up: y1 = -3.8e6 at t = 1e11 with every step
+//!   "accepted". Held at `κ` times the estimate, the iteration error stays a small part
+//!   of what the estimate measures, at about 5 % more right-hand sides on the test set.
 //! - Failure: `Θ ≥ 0.99` (divergence) or 7 iterations without convergence halve `h`;
 //!   when the rate predicts that the remaining iterations cannot converge
 //!   (`η ‖ΔW_k‖ Θ^(7-1-k)/κ ≥ 1`), `h` is multiplied by `0.8 q^(-1/(4+7-1-k))`,
@@ -37,6 +46,20 @@
 //!   [`SolverError::NewtonDivergence`]. A non-finite stage value counts as divergence.
 //! - A singular iteration matrix halves `h`; 5 consecutive singular factorisations give
 //!   [`SolverError::SingularMatrix`].
+//!
+//! # Growing modes beyond the pole
+//! The stability function has a real pole at `hλ = γ ≈ 3.64`; for a real eigenvalue
+//! `λ > γ/h` of `J` (a mode growing faster than the step can follow) the step returns
+//! a bounded, even sign-reversed value (`R(11) ≈ -1.2` against `e^11`), and the
+//! embedded estimate, built to vanish as `|hλ| → ∞`, does not see it (0.84 for the
+//! grinder's breakaway at `F0 = 1e5 N`, `hλ ≈ 11`, where `v1` came out negative).
+//! `det(γ/h M - J) = det M · Π(γ/h - λ_i)` changes sign exactly when an odd number of
+//! real eigenvalues lie beyond `γ/h` (complex pairs contribute `|γ/h - λ|² > 0`), and
+//! its sign comes free with the LU. For `M = I` or an invertible diagonal `M`, a sign
+//! unlike that of `det M` rejects the step before Newton (`rejected`, neither an
+//! error-test nor a Newton failure) and halves `h`. Not covered: an even number of
+//! such eigenvalues, growing complex pairs beyond the complex poles, and DAEs (the
+//! reference sign would need `det J_aa`).
 //!
 //! # Reuse of the Jacobian and of the factorisations (RADAU5's rules)
 //! - After an accepted step the Jacobian is *kept* when the last Newton iteration
@@ -57,6 +80,16 @@
 //! with weights from `max(|y0|, |y1|)` ([`ErrorWeights`]); for index-1 DAEs the algebraic
 //! components are included (RADAU5's treatment of index 1; index-2/3 scaling is not
 //! implemented).
+//!
+//! # The rounding floor of algebraic components
+//! An algebraic component is fixed by an equation evaluated in floating point, whose
+//! rounding, `u Σ_j |J_ij y_j|` in that row, reaches `y_i` divided by `|J_ii|`. A
+//! tolerance below that cannot be met by any `h` (ROBER-DAE's `y3` from
+//! `0 = y1 + y2 + y3 - 1`: rounding 1.1e-16 against atol 1e-17 gave an estimate of 6.3
+//! at every `h` and Newton stalled at `Θ = 0.5`). So both the error and the Newton
+//! weights of an algebraic component are capped at `1/(10 u Σ_j |J_ij y_j| / |J_ii|)`,
+//! from each new Jacobian (Hairer's 10u/rtol bound on κ, for the rounding a component
+//! inherits from the others); components with `J_ii = 0` get no floor.
 //!
 //! # Tolerances
 //! `rtol` and `atol` are used as given, as by every other method of the crate: the
@@ -107,7 +140,7 @@ use crate::initial_step::initial_step;
 use crate::linalg::{DenseMatrix, Lu};
 use crate::linalg_complex::{c64, ComplexLu};
 use crate::methods::registry::MethodInfo;
-use crate::norm::ErrorWeights;
+use crate::norm::{wrms, ErrorWeights};
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
@@ -143,6 +176,18 @@ const FACR: f64 = 0.125;
 const MAX_NEWTON_FAILURES: usize = 20;
 /// Consecutive singular factorisations before giving up.
 const MAX_SINGULAR: usize = 5;
+
+/// The outcome of forming and factorising the iteration matrices.
+#[derive(PartialEq)]
+enum Factor {
+    /// Both factorised.
+    Ok,
+    /// A zero or non-finite pivot.
+    Singular,
+    /// Factorised, but `J` has a real eigenvalue `λ > γ/h`: a growing mode the step
+    /// cannot follow (see the pole test in the module documentation).
+    BeyondPole,
+}
 
 /// The outcome of one Newton solve.
 enum Newton {
@@ -219,6 +264,17 @@ pub struct Radau5<P> {
     accepted_run: usize,
     h_acc: f64,
     err_acc: f64,
+    /// The last accepted error estimate (1 after a restart): scales κ.
+    err_last: f64,
+    /// Rounding floor of each algebraic component's scale (0: none), from the Jacobian.
+    alg_floor: Vec<f64>,
+    /// Components with a zero row of `M`.
+    algebraic: Vec<bool>,
+    /// Error weights with the rounding floor applied (scratch).
+    err_w: Vec<f64>,
+    /// `sign det(γ/h M - J)` for `h → 0` when known without a factorisation
+    /// (`M = I` or an invertible diagonal `M`), for the pole test.
+    det_ref: Option<f64>,
     stats: Stats,
     steps_this_run: usize,
 }
@@ -243,6 +299,14 @@ impl<P: OdeProblem> Radau5<P> {
         let uround = f64::EPSILON;
         let fnewt = (10.0 * uround / rtol).max(0.03_f64.min(rtol.sqrt()));
         let weights = ErrorWeights::new(rtol, opts.atol_vector(n));
+        let algebraic = problem.mass().algebraic_components(n);
+        let det_ref = match problem.mass() {
+            MassMatrix::Identity => Some(1.0),
+            MassMatrix::Diagonal(d) if d.iter().all(|&v| v != 0.0) => {
+                Some(if d.iter().filter(|&&v| v < 0.0).count() % 2 == 1 { -1.0 } else { 1.0 })
+            }
+            _ => None,
+        };
         let mut me = Self {
             problem,
             opts,
@@ -285,6 +349,11 @@ impl<P: OdeProblem> Radau5<P> {
             accepted_run: 0,
             h_acc: 0.0,
             err_acc: 1e-2,
+            err_last: 1.0,
+            alg_floor: vec![0.0; n],
+            algebraic,
+            err_w: vec![0.0; n],
+            det_ref,
             stats: Stats::default(),
             steps_this_run: 0,
         };
@@ -308,6 +377,7 @@ impl<P: OdeProblem> Radau5<P> {
         self.accepted_run = 0;
         self.h_acc = 0.0;
         self.err_acc = 1e-2;
+        self.err_last = 1.0;
         self.steps_this_run = 0;
         self.problem.rhs(t0, &self.y, &mut self.f0);
         self.stats.rhs_evals += 1;
@@ -362,10 +432,32 @@ impl<P: OdeProblem> Radau5<P> {
         self.jac_valid = true;
         self.jac_fresh = true;
         self.lu_h = f64::NAN;
+        // An algebraic component is fixed by an equation whose terms are of size
+        // Σ_j |J_ij y_j|; evaluated in floating point it carries a rounding error of
+        // about u times that, i.e. u Σ_j |J_ij y_j| / |J_ii| in y_i. Ten times that is
+        // the least scale the error and Newton tests may demand (Hairer's 10u/rtol
+        // bound on κ, for the rounding a component inherits from the others).
+        for (i, fl) in self.alg_floor.iter_mut().enumerate() {
+            let jii = self.jac[(i, i)].abs();
+            *fl = if self.algebraic[i] && jii > 0.0 {
+                let s: f64 = (0..self.n).map(|j| (self.jac[(i, j)] * self.y[j]).abs()).sum();
+                10.0 * f64::EPSILON * s / jii
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// `err_w` = the current error weights, capped at `1/alg_floor` (see
+    /// [`Self::compute_jacobian`]).
+    fn floored_weights(&mut self) {
+        for ((d, &w), &fl) in self.err_w.iter_mut().zip(self.weights.weights()).zip(&self.alg_floor) {
+            *d = if fl > 0.0 { w.min(1.0 / fl) } else { w };
+        }
     }
 
     /// Forms and factorises `γ/h M - J` and `(α + iβ)/h M - J`. Counts one decomposition.
-    fn factor(&mut self, h: f64) -> bool {
+    fn factor(&mut self, h: f64) -> Factor {
         let n = self.n;
         self.stats.lu_decomps += 1;
         self.lu_h = f64::NAN;
@@ -401,10 +493,15 @@ impl<P: OdeProblem> Radau5<P> {
             }
         }
         if self.lu.factor().is_err() || self.clu.factor().is_err() {
-            return false;
+            return Factor::Singular;
         }
         self.lu_h = h;
-        true
+        // det(γ/h M - J) = det M · Π (γ/h - λ_i): complex pairs and λ < γ/h keep its
+        // sign, so a sign unlike that of det M means a real eigenvalue λ > γ/h.
+        if self.det_ref.is_some_and(|s| self.lu.det_sign() != s) {
+            return Factor::BeyondPole;
+        }
+        Factor::Ok
     }
 
     /// Starting values `Z`, `W` for a step of size `h` from the current point.
@@ -439,7 +536,14 @@ impl<P: OdeProblem> Radau5<P> {
         let fixed = self.fixed();
         let nit = if fixed { NIT_FIXED } else { NIT };
         let uround = f64::EPSILON;
-        let fnewt = if fixed { 10.0 * uround / self.rtol } else { self.fnewt };
+        // κ times the last accepted estimate when that lies below the tolerance: the
+        // iteration error stays a small part of the error the estimate measures
+        // (module documentation, "Newton iteration"); never below rounding, 10u/rtol.
+        let fnewt = if fixed {
+            10.0 * uround / self.rtol
+        } else {
+            (self.fnewt * self.err_last.min(1.0)).max(10.0 * uround / self.rtol)
+        };
         // A correction this small is at rounding level (fixed-step mode only).
         let floor = 10.0 * fnewt;
         let (fac1, alphn, betan) = (GAMMA / h, ALPHA / h, BETA / h);
@@ -555,7 +659,8 @@ impl<P: OdeProblem> Radau5<P> {
         self.lu.solve_in_place(&mut self.err);
         self.stats.linear_solves += 1;
         self.weights.update(&self.y, &self.y_new);
-        let mut e = self.weights.wrms(&self.err).max(1e-10);
+        self.floored_weights();
+        let mut e = wrms(&self.err, &self.err_w).max(1e-10);
         if e >= 1.0 && (self.first || self.last_rejected) {
             for j in 0..n {
                 self.ytmp[j] = self.y[j] + self.err[j];
@@ -567,7 +672,7 @@ impl<P: OdeProblem> Radau5<P> {
             }
             self.lu.solve_in_place(&mut self.err);
             self.stats.linear_solves += 1;
-            e = self.weights.wrms(&self.err).max(1e-10);
+            e = wrms(&self.err, &self.err_w).max(1e-10);
         }
         if e.is_finite() {
             e
@@ -579,7 +684,8 @@ impl<P: OdeProblem> Radau5<P> {
     /// Newton weights at the current point.
     fn update_newton_weights(&mut self) {
         self.weights.update(&self.y, &self.y);
-        self.newton_w.copy_from_slice(self.weights.weights());
+        self.floored_weights();
+        self.newton_w.copy_from_slice(&self.err_w);
     }
 }
 
@@ -639,7 +745,17 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             if !self.jac_valid {
                 self.compute_jacobian();
             }
-            if self.lu_h != h && !self.factor(h) {
+            let factored = if self.lu_h == h { Factor::Ok } else { self.factor(h) };
+            if factored == Factor::BeyondPole && !fixed {
+                self.stats.rejected += 1;
+                self.last_rejected = true;
+                if !self.jac_fresh {
+                    self.jac_valid = false;
+                }
+                self.h = 0.5 * h;
+                continue;
+            }
+            if factored == Factor::Singular {
                 singular += 1;
                 self.stats.rejected += 1;
                 self.last_rejected = true;
@@ -718,6 +834,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             }
             self.h_acc = h;
             self.err_acc = err.max(1e-2);
+            self.err_last = err;
             self.accepted_run += 1;
             let mut h_new = (h / quot).min(self.opts.h_max);
             if self.last_rejected {
