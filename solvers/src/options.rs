@@ -2,6 +2,7 @@
 
 use crate::error::{Result, SolverError};
 use crate::methods::bdf::BdfOptions;
+use crate::methods::erk::ErkOptions;
 
 /// Smallest relative tolerance: about 4.5 units of roundoff; tighter requests
 /// cannot be met in double precision.
@@ -53,6 +54,8 @@ pub struct Options {
     /// inside `Options` so that one value configures any method built by
     /// [`crate::registry::build`], from the library, the CLI and the benches alike.
     pub bdf: BdfOptions,
+    /// Options of the explicit Runge–Kutta methods (stiffness detection).
+    pub erk: ErkOptions,
 }
 
 impl Default for Options {
@@ -65,6 +68,7 @@ impl Default for Options {
             max_steps: 500_000,
             fixed_step: None,
             bdf: BdfOptions::default(),
+            erk: ErkOptions::default(),
         }
     }
 }
@@ -157,6 +161,7 @@ impl Options {
             "max_steps" => self.max_steps = count()?,
             "bdf.max_order" => self.bdf.max_order = count()?,
             "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
+            "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
             _ => {
                 let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(SolverError::InvalidOption(format!(
@@ -295,6 +300,7 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf.suppress_algebraic",
         "bdf: leave all algebraic components out of the error test (true) or none (false); default: as the model declares",
     ),
+    ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
 ];
 
 /// Checks an integration interval: finite, and `t_end` strictly after `t0`.

@@ -98,12 +98,15 @@ pub struct Erk<P> {
 }
 
 impl<P: OdeProblem> Erk<P> {
-    /// A stepper at `(t0, y0)` with the default [`ErkOptions`] (stiffness detection on).
+    /// A stepper at `(t0, y0)` with the [`ErkOptions`] carried by `opts`
+    /// ([`Options::erk`], the path the registry and the CLI use; stiffness detection
+    /// on by default).
     ///
     /// # Errors
     /// Invalid options or state, or a mass matrix an explicit method cannot take.
     pub fn new(problem: P, tab: &'static ErkTableau, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
-        Self::with_options(problem, tab, t0, y0, opts, ErkOptions::default())
+        let erk = opts.erk;
+        Self::with_options(problem, tab, t0, y0, opts, erk)
     }
 
     /// A stepper at `(t0, y0)` with explicit-method options.
