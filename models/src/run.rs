@@ -168,7 +168,7 @@ pub fn run_model_observed(
 ) -> Result<ModelRun, RunError> {
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     let info = method_for(method, inst.name, is_dae)?;
-    opts.validate(inst.y0.len()).map_err(RunError::Setup)?;
+    opts.validate_for_state(&inst.y0).map_err(RunError::Setup)?;
     let (t0, t_end) = (inst.t0, inst.t_end);
     let start = Instant::now();
     let mut stepper = registry::build(info.name, inst.problem, t0, &inst.y0, opts.clone()).map_err(RunError::Setup)?;

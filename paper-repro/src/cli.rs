@@ -1,7 +1,10 @@
 //! Command-line definitions (DESIGN section 6). Parsing only: every value is
 //! checked for range where it is used, so that all bad input ends in one
-//! `error:` line and exit status 2 (see [`crate::exit`]).
+//! `error:` line and exit status 2 (see [`crate::exit`]). Numbers and names go
+//! through the value parsers of [`crate::settings`], which ignore surrounding
+//! whitespace as `--set` does; paths are taken as given.
 
+use crate::settings::{integer, name, number};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -47,35 +50,37 @@ pub struct ListArgs {
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
     /// Model name (see `paper-repro list`).
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = name)]
     pub model: String,
     /// Method name (see `paper-repro list`).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: String,
     /// Model parameter `key=value` (SI units); may be repeated, the last setting of a key wins.
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
-    /// Relative tolerance (> 0).
-    #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1).
+    #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
     /// Absolute tolerance (>= 0; default: the model's rule, atol = rtol times a
     /// per-component scale listed by `paper-repro list`).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
     pub atol: Option<f64>,
     /// End time in s (default: the model's own end time).
-    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = number)]
     pub t_end: Option<f64>,
     /// Print one JSON object on stdout instead of a summary.
     #[arg(long)]
     pub json: bool,
-    /// Write equally spaced dense-output samples (header `t,<state names>`) to FILE.
+    /// Write equally spaced dense-output samples (header `t,<state names>`) to FILE
+    /// (written to a temporary file beside it and renamed, so a failed run leaves
+    /// an existing FILE as it was).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Number of samples for `--csv`, from t0 to t_end inclusive (>= 2).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_SAMPLES, allow_hyphen_values = true)]
+    /// Number of samples for `--csv`, from t0 to t_end inclusive (2 to 1000000).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_SAMPLES, allow_hyphen_values = true, value_parser = integer)]
     pub samples: i64,
     /// Limit on attempted steps (extra to the contract; exceeding it is a solver failure, exit 1).
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = integer)]
     pub max_steps: Option<i64>,
     /// Solver options.
     #[command(flatten)]
@@ -86,7 +91,7 @@ pub struct SimulateArgs {
 #[derive(Debug, Clone, Default, Args)]
 pub struct SolverArgs {
     /// Largest step in s (default: unlimited).
-    #[arg(long, value_name = "H", allow_hyphen_values = true)]
+    #[arg(long, value_name = "H", allow_hyphen_values = true, value_parser = number)]
     pub h_max: Option<f64>,
     /// Solver option `key=value` (see `paper-repro list` for the keys: h0, h_max,
     /// max_steps, bdf.max_order, ...); may be repeated, applied in order.
@@ -104,14 +109,14 @@ pub struct FiguresArgs {
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
     /// Method name (default: rodas5p).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: Option<String>,
-    /// Relative tolerance (> 0; extra to the contract).
-    #[arg(long, value_name = "R", default_value = "1e-8", allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1; extra to the contract).
+    #[arg(long, value_name = "R", default_value = "1e-8", allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
     /// Absolute tolerance (>= 0, SI; default: the grinder's rule, rtol * 1e-3; extra
     /// to the contract).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
     pub atol: Option<f64>,
     /// Solver options.
     #[command(flatten)]
@@ -126,14 +131,14 @@ pub struct FiguresArgs {
 #[derive(Debug, Args)]
 pub struct WorkPrecisionArgs {
     /// Model name.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", value_parser = name)]
     pub model: String,
     /// Comma-separated method names (default: every registered method).
-    #[arg(long, value_name = "a,b,...", value_delimiter = ',')]
+    #[arg(long, value_name = "a,b,...", value_delimiter = ',', value_parser = name)]
     pub methods: Vec<String>,
     /// Comma-separated relative tolerances (default 1e-2,1e-3,...,1e-10); atol = rtol
     /// times a per-model scale (see docs/results.md).
-    #[arg(long, value_name = "R1,R2,...", value_delimiter = ',', allow_hyphen_values = true)]
+    #[arg(long, value_name = "R1,R2,...", value_delimiter = ',', allow_hyphen_values = true, value_parser = number)]
     pub rtols: Vec<f64>,
     /// Output directory.
     #[arg(long, value_name = "DIR")]
@@ -141,8 +146,8 @@ pub struct WorkPrecisionArgs {
     /// Model parameter `key=value`; may be repeated (extra to the contract).
     #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
     pub set: Vec<String>,
-    /// Timed measurements per point, whose median is reported (>= 3; extra to the contract).
-    #[arg(long, value_name = "N", default_value_t = 3, allow_hyphen_values = true)]
+    /// Timed measurements per point, whose median is reported (3 to 100; extra to the contract).
+    #[arg(long, value_name = "N", default_value_t = 3, allow_hyphen_values = true, value_parser = integer)]
     pub repeats: i64,
     /// Solver options (applied to every method of the study and to its reference run).
     #[command(flatten)]
@@ -163,14 +168,14 @@ pub struct CriticalVelocityArgs {
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub v0: Option<String>,
     /// Method name (default: rodas5p; extra to the contract).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", value_parser = name)]
     pub method: Option<String>,
-    /// Relative tolerance (> 0; extra to the contract).
-    #[arg(long, value_name = "R", default_value = "1e-7", allow_hyphen_values = true)]
+    /// Relative tolerance (1e-15 to 0.1; extra to the contract).
+    #[arg(long, value_name = "R", default_value = "1e-7", allow_hyphen_values = true, value_parser = number)]
     pub rtol: f64,
     /// Absolute tolerance (>= 0, SI; default: the grinder's rule, rtol * 1e-3; extra
     /// to the contract).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
     pub atol: Option<f64>,
     /// Solver options.
     #[command(flatten)]

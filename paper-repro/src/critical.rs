@@ -92,7 +92,8 @@ fn run_job(job: &Job, method: &str, rtol: f64, atol: Option<f64>, solver: &Solve
     let p = &job.params;
     let window_start = job.window_start;
     let r = if job.phase == 2 { Ramp { t1: p.t1 }.value(window_start) } else { 0.0 };
-    // Classified from located quantities only: the run needs no samples.
+    // Classified from located quantities only: the run needs no samples, and its
+    // memory does not grow with its length.
     let res = stickslip_models::build_model("grinder", &job.settings).map_err(CliError::from).and_then(|inst| {
         let opts = solver_options(rtol, atol, solver, &inst)?;
         let observer = motion::observer(&*inst.problem, p.v0, window_start, inst.t_end).map_err(CliError::Setup)?;
@@ -414,7 +415,13 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
                 s.push(("t_end".into(), fmt_num(t1 + CUT_SPAN)));
                 t1 + 0.5 * CUT_SPAN
             };
-            let params = params_of(&s)?;
+            let params = params_of(&s).map_err(|e| {
+                bad(format!(
+                    "the phase-{phase} run at v0 = {} m/s: {}",
+                    fmt_num(v0),
+                    e.line().trim_start_matches("error: ")
+                ))
+            })?;
             jobs.push(Job { phase, v0, settings: s, params, window_start });
         }
     }
@@ -497,7 +504,7 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
+    staging.commit(Some("manifest.json"))?;
 
     let mm = |v: Option<f64>| v.map_or_else(|| "none in the sweep".to_string(), |x| format!("{} mm/s", short(x * 1e3)));
     for c in &crit {
@@ -506,18 +513,24 @@ pub fn run(args: &CriticalVelocityArgs) -> Result<(), CliError> {
             (Some(v), true) => format!("at or below {} (every run steady)", mm(Some(v))),
             (None, _) => "above the sweep (the fastest run is not steady)".to_string(),
         };
-        println!(
+        crate::outln!(
             "phase {}: critical velocity {measured}; linear theory {} (friction curve), {} (memory law)",
             c.phase,
             mm(c.linear_curve),
             mm(c.linear_memory)
-        );
+        )?;
     }
     if !failures.is_empty() {
-        eprintln!("warning: {} of {} runs failed (see critical_velocity.csv)", failures.len(), points.len());
+        crate::output::note(&format!(
+            "warning: {} of {} runs failed (see critical_velocity.csv)",
+            failures.len(),
+            points.len()
+        ));
     }
-    println!("critical-velocity: wrote critical_velocity.csv, .png, .svg and manifest.json to {}", args.out.display());
-    Ok(())
+    crate::outln!(
+        "critical-velocity: wrote critical_velocity.csv, .png, .svg and manifest.json to {}",
+        args.out.display()
+    )
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@ use crate::exit::{bad, CliError};
 use crate::output::{fmt_num, AtolOut, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style};
 use crate::runner::{self, command_line, Grid};
-use crate::settings::{parse_settings, solver_options};
+use crate::settings::{check_repeats, parse_settings, solver_options};
 use crate::staging::Staging;
 use serde::Serialize;
 use stickslip_models::accuracy::max_relative_error;
@@ -401,10 +401,7 @@ fn atol_rule(scale: &[f64]) -> String {
 pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let settings = parse_settings(&args.set)?;
     let inst = build_model(&args.model, &settings)?;
-    let repeats = usize::try_from(args.repeats)
-        .ok()
-        .filter(|&n| n >= 3)
-        .ok_or_else(|| bad(format!("--repeats must be at least 3, got {}", args.repeats)))?;
+    let repeats = check_repeats(args.repeats)?;
     let mut rtols = if args.rtols.is_empty() { DEFAULT_RTOLS.to_vec() } else { args.rtols.clone() };
     // Every tolerance (and every --solver setting) is checked before any output.
     let options_at = |rtol: f64, inst: &ModelInstance| solver_options(rtol, None, &args.solver, inst);
@@ -446,7 +443,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let atol_rule = atol_rule(&inst.atol_scale);
     let mut staging = Staging::new(&args.out)?;
     for s in &skipped {
-        eprintln!("note: skipping {}: {}", s.method, s.reason);
+        crate::output::note(&format!("note: skipping {}: {}", s.method, s.reason));
     }
 
     // A published reference holds at the default end time only.
@@ -490,7 +487,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
                 Ok(r) => r,
                 Err(e) => {
                     let line = e.line();
-                    eprintln!("note: {m} at rtol {}: {}", fmt_num(rtol), line.trim_start_matches("error: "));
+                    crate::output::note(&format!(
+                        "note: {m} at rtol {}: {}",
+                        fmt_num(rtol),
+                        line.trim_start_matches("error: ")
+                    ));
                     failures.push(format!("{m} rtol {}: {}", fmt_num(rtol), line.trim_start_matches("error: ")));
                     continue;
                 }
@@ -575,17 +576,16 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
-    staging.commit("manifest.json")?;
-    print!("{}", matched_table(model, &matched, &methods));
-    println!(
+    staging.commit(Some("manifest.json"))?;
+    crate::output::out(&matched_table(model, &matched, &methods))?;
+    crate::outln!(
         "work-precision: {model}, {} methods x {} tolerances, {} rows; wrote work_precision.csv, .png, .svg, \
          matched_accuracy.csv and manifest.json to {}",
         methods.len(),
         rtols.len(),
         rows.len(),
         args.out.display()
-    );
-    Ok(())
+    )
 }
 
 #[cfg(test)]
