@@ -122,7 +122,9 @@ fn simulate_json_has_every_contract_field() {
     assert_eq!(v["model"], "hires");
     assert_eq!(v["method"], "ros3p");
     assert_eq!(v["rtol"], 1e-6);
-    assert_eq!(v["atol"], 1e-8);
+    // Without --atol the model's rule applies: atol = rtol * 1e-4 for the test set
+    // (models::testset::ATOL_SCALE, the Bari test set's usual choice).
+    assert_eq!(v["atol"], 1e-6 * stickslip_models::testset::ATOL_SCALE);
     assert!(v["parameters"].is_object());
     assert!(v["events"].as_array().unwrap().is_empty());
     assert!(v["summary"].is_null());

@@ -17,10 +17,23 @@
 //! form: its reference is rodas5p at rtol 1e-13, accepted only if radau5 (a different
 //! family, collocation instead of Rosenbrock) at rtol 1e-13 agrees with it within the
 //! strictest bound of the matrix.
+//!
+//! Cells that are still wrong or failing today are listed in [`KNOWN`] with what is
+//! known of their cause: they are reported, not hidden, and any other cell that fails
+//! or is wrong fails this test (a listed cell that passes is reported as fixed, so the
+//! list can only shrink). `docs/reliability.md` describes the matrix before and after.
 
 use std::sync::Mutex;
 use stickslip_models::{build_model, run_model, ModelInstance, RunError};
 use stickslip_solvers::registry;
+
+/// Known defects: (case label as printed by the test, method, rtol, cause).
+const KNOWN: &[(&str, &str, f64, &str)] = &[];
+
+/// Whether `(label, method, rtol)` is a listed known defect.
+fn known(label: &str, method: &str, rtol: f64) -> bool {
+    KNOWN.iter().any(|&(l, m, r, _)| l == label && m == method && r == rtol)
+}
 
 const RTOLS: [f64; 10] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12];
 /// The bound of the issue: within `FACTOR (atol_i + rtol |ref_i|)` in every component.
@@ -137,24 +150,35 @@ fn every_stiff_method_solves_every_model_at_every_tolerance() {
                 };
                 let Some(&(ci, method, rtol)) = jobs.get(k) else { break };
                 let case = &cases[ci];
+                let label = case.label();
                 let line = match final_state(case, method, rtol) {
                     Ok((y, atol)) => {
                         let e = scaled_error(&y, &refs[ci], &atol, rtol);
-                        let mut w = worst.lock().unwrap();
-                        *w = w.max(e);
-                        (e > FACTOR).then(|| format!("WRONG {} {method} rtol {rtol:e}: {e:.3} bounds", case.label()))
+                        if !known(&label, method, rtol) {
+                            let mut w = worst.lock().unwrap();
+                            *w = w.max(e);
+                        }
+                        (e > FACTOR).then(|| format!("WRONG {label} {method} rtol {rtol:e}: {e:.3} bounds"))
                     }
-                    Err(e) => Some(format!("FAIL  {} {method} rtol {rtol:e}: {e}", case.label())),
+                    Err(e) => Some(format!("FAIL  {label} {method} rtol {rtol:e}: {e}")),
                 };
-                if let Some(l) = line {
-                    problems.lock().unwrap().push(l);
+                match (line, known(&label, method, rtol)) {
+                    (Some(l), false) => problems.lock().unwrap().push(l),
+                    (Some(l), true) => eprintln!("known: {l}"),
+                    (None, true) => eprintln!("fixed (remove from KNOWN): {label} {method} rtol {rtol:e}"),
+                    (None, false) => {}
                 }
             });
         }
     });
     let mut problems = problems.into_inner().unwrap();
     problems.sort();
-    eprintln!("{} runs; largest error {:.3} bounds (bound {FACTOR})", jobs.len(), worst.into_inner().unwrap());
+    eprintln!(
+        "{} runs, {} listed as known defects; largest error outside the list {:.3} bounds (bound {FACTOR})",
+        jobs.len(),
+        KNOWN.len(),
+        worst.into_inner().unwrap()
+    );
     assert!(
         problems.is_empty(),
         "{} of {} runs failed or were wrong:\n{}",
