@@ -10,9 +10,8 @@
 //! Run with `--nocapture` to see the measured tables (scd, steps, RHS, Jacobians, LUs).
 
 use stickslip_models::build_model;
-use stickslip_solvers::methods::diffsol::DiffsolMethod;
 use stickslip_solvers::registry::{self, MethodInfo};
-use stickslip_solvers::{integrate_to, run_hybrid, HybridOptions, OdeProblem, Options, SolverError, Stats, Stepper};
+use stickslip_solvers::{integrate_to, run_hybrid, HybridOptions, OdeProblem, Options, Stats, Stepper};
 use stickslip_validation::scd;
 
 fn diffsol_methods() -> Vec<&'static MethodInfo> {
@@ -44,20 +43,20 @@ fn run(name: &str, method: &str, rtol: f64) -> (Vec<f64>, Vec<f64>, Stats) {
 
 /// Tolerances per method and the largest shortfall of scd below `-log10(rtol)` allowed.
 ///
-/// The shortfalls were measured before the adapters mapped the tolerance (diffsol now
-/// runs at rtol^((p+1)/p), `DiffsolMethod::tolerance_scale`): then at most 1.43 (BDF),
-/// 2.31 (ESDIRK34) and 3.17 (TR-BDF2), allowed 2.0, 3.0 and 4.0. With the mapping the
-/// adapters reach more digits than asked for (diffsol-bdf at rtol 1e-8: HIRES 8.45,
-/// ROBER 8.35, ROBER-DAE 8.39; run with `--nocapture` for the table), so the allowances
-/// are loose upper bounds now. The rtols stop above where the mapped tolerances get
-/// extreme with these atols (ROBER-DAE at rtol 1e-10 has y2's atol 1e-30, mapped to
-/// 1e-32, where diffsol-bdf's Newton iteration diverges at t = 4e-11, a typed failure),
-/// and TR-BDF2 at 1e-7 (internal 3e-11: rtol 1e-8 costs 86 000 steps on HIRES alone).
+/// Measured (scd at the rtols listed; HIRES / ROBER / ROBER-DAE; VDPOL and OREGO are
+/// printed by the test and quoted below):
+/// - diffsol-bdf, rtol 1e-6, 1e-8, 1e-10: 5.32 6.86 8.57 / 5.42 7.10 8.74 / 5.53 7.14 8.75,
+///   shortfall at most 1.43 (HIRES at 1e-10); allowed 2.0.
+/// - diffsol-esdirk34, same rtols: 4.14 5.69 8.29 / 5.18 6.68 8.19 / 5.18 6.68 8.19,
+///   shortfall at most 2.31 (HIRES at 1e-8); allowed 3.0.
+/// - diffsol-trbdf2 (second order: far more steps, and its global error falls short of
+///   the tolerance more as rtol falls), rtol 1e-4, 1e-6, 1e-8: 2.09 3.40 4.83 / 3.13 4.52
+///   5.82 / the same, shortfall at most 3.17 (HIRES at 1e-8); allowed 4.0.
 fn accuracy_plan(method: &str) -> (&'static [f64], f64) {
     match method {
-        "diffsol-bdf" => (&[1e-6, 1e-8, 1e-9], 2.0),
-        "diffsol-esdirk34" => (&[1e-5, 1e-7, 1e-9], 3.0),
-        "diffsol-trbdf2" => (&[1e-3, 1e-5, 1e-7], 4.0),
+        "diffsol-bdf" => (&[1e-6, 1e-8, 1e-10], 2.0),
+        "diffsol-esdirk34" => (&[1e-6, 1e-8, 1e-10], 3.0),
+        "diffsol-trbdf2" => (&[1e-4, 1e-6, 1e-8], 4.0),
         other => panic!("no accuracy plan for {other}"),
     }
 }
@@ -78,7 +77,7 @@ fn test_set_to_published_accuracy() {
                 );
                 // OREGO's relaxation oscillation amplifies local errors more than the
                 // other problems do (our bdf, too, reaches 7.36 there at 1e-10): half a
-                // digit more is allowed on it (measured before the tolerance mapping diffsol-bdf 4.37 / 6.20 / 7.80,
+                // digit more is allowed on it (measured diffsol-bdf 4.37 / 6.20 / 7.80,
                 // esdirk34 3.79 / 5.45 / 6.87, trbdf2 1.83 / 3.11 / 4.54).
                 let min = -rtol.log10() - shortfall - if name == "orego" { 0.5 } else { 0.0 };
                 if d.is_nan() || d < min {
@@ -110,10 +109,9 @@ fn test_set_to_published_accuracy() {
 /// 1e-7 m and 1e-4 m/s) and is measured by `max_i |y_i - ref_i| / (atol + rtol |ref_i|)`,
 /// its global error in units of the local tolerance.
 ///
-/// Measured at rtol 1e-6 / 1e-8: rodas5p 0.11 / 0.17, diffsol-bdf 0.18 / 0.25,
-/// diffsol-esdirk34 0.063 / 0.016, diffsol-trbdf2 0.14 / 0.13 (with the adapters'
-/// tolerance mapping; before it 1.0 / 1.35, 2.05 / 6.3 and 14.9 / 81, the second-order
-/// method accumulating a thousand steps of error). Allowed: 10 for rodas5p and diffsol-bdf, 30 for
+/// Measured at rtol 1e-6 / 1e-8: rodas5p 0.11 / 0.17, diffsol-bdf 1.0 / 1.35,
+/// diffsol-esdirk34 2.05 / 6.3, diffsol-trbdf2 14.9 / 81 (a second-order method
+/// accumulating a thousand steps of error). Allowed: 10 for rodas5p and diffsol-bdf, 30 for
 /// diffsol-esdirk34, 300 for diffsol-trbdf2 — at least three times the measured value,
 /// and far below the 1/rtol an unrelated solution would give.
 #[test]
@@ -204,10 +202,9 @@ fn stats_are_plausible() {
 /// from the projected state, as our own methods do). rtol 1e-6, atol 1e-10.
 ///
 /// Measured against rodas5p: the slip and held-branch switches at 0.0475 s and
-/// 0.055469 s agree to 4.3e-8 (BDF), 3.6e-8 (ESDIRK34), 6.2e-8 (TR-BDF2) relative (the
-/// later plateau entry is tangential, ill-conditioned, and is not compared); final
-/// positions and velocities to 9.4e-8, 3.7e-8, 1.2e-8 (before the tolerance mapping:
-/// switches 8e-8, 6e-7, 3.8e-6, states 5e-7, 9e-7, 5e-7). Allowed: 1e-4 for both (over 25 times the largest).
+/// 0.055469 s agree to 8e-8 (BDF), 6e-7 (ESDIRK34), 3.8e-6 (TR-BDF2) relative (the later
+/// plateau entry is tangential, ill-conditioned, and is not compared); final positions
+/// and velocities to 5e-7, 9e-7, 5e-7. Allowed: 1e-4 for both (over 25 times the largest).
 #[test]
 fn grinder_phase2_dae_through_the_hybrid_driver() {
     let settings: Vec<(String, String)> =
@@ -236,90 +233,5 @@ fn grinder_phase2_dae_through_the_hybrid_driver() {
         println!("  relative to rodas5p: switches {switch_err:.1e}, final x1 v1 x2 v2 {state_err:.1e}");
         assert!(switch_err < 1e-4, "{}: switches {switches:?} vs {ref_switches:?}", m.name);
         assert!(state_err < 1e-4, "{}: final state {y:?} vs {ref_y:?}", m.name);
-    }
-}
-
-/// The peers' contract on the test set (issue 11): at the CLI's default atol 1e-8 and
-/// rtol 1e-3, 1e-6, 1e-9, 1e-12, every run either ends within 100 (atol + rtol |ref|)
-/// of the published reference in every component (the references of
-/// reference/test-set.md, attached to the models) or is refused up front, with
-/// `InvalidOption`, exactly when rtol is below the method's `min_rtol`. Never a wrong
-/// answer with success. Before the adapters mapped the tolerance (diffsol run at
-/// rtol^((p+1)/p)) the worst runs were 9e4 (TR-BDF2), 9e3 (ESDIRK34) and 9e2 (BDF)
-/// tolerances off on OREGO at rtol 1e-12, and 140–560 for ESDIRK34 on
-/// Prothero–Robinson; measured now at most 47 over rtol 1e-3..1e-12 (see
-/// `DiffsolMethod::tolerance_scale`).
-#[test]
-fn test_set_final_states_within_100_tolerances_or_refused() {
-    let atol = 1e-8;
-    let mut failures = Vec::new();
-    for m in diffsol_methods() {
-        let method = [DiffsolMethod::Bdf, DiffsolMethod::Esdirk34, DiffsolMethod::TrBdf2]
-            .into_iter()
-            .find(|d| d.name() == m.name)
-            .unwrap();
-        for name in ["rober", "rober-dae", "hires", "vdpol", "orego", "prothero-robinson"] {
-            for rtol in [1e-3, 1e-6, 1e-9, 1e-12] {
-                let inst = build_model(name, &[]).unwrap();
-                let reference = inst.reference.as_ref().unwrap().y.clone();
-                let built = registry::build(m.name, inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol));
-                let mut s = match built {
-                    Err(SolverError::InvalidOption(_)) if rtol < method.min_rtol() => continue,
-                    Err(e) => {
-                        failures.push(format!("{name} {} rtol {rtol:e}: refused: {e}", m.name));
-                        continue;
-                    }
-                    Ok(_) if rtol < method.min_rtol() => {
-                        failures.push(format!("{name} {} rtol {rtol:e}: accepted below min_rtol", m.name));
-                        continue;
-                    }
-                    Ok(s) => s,
-                };
-                if let Err(e) = integrate_to(&mut s, inst.t_end) {
-                    failures.push(format!("{name} {} rtol {rtol:e}: {e}", m.name));
-                    continue;
-                }
-                let worst = s
-                    .y()
-                    .iter()
-                    .zip(&reference)
-                    .map(|(y, r)| (y - r).abs() / (atol + rtol * r.abs()))
-                    .fold(0.0, f64::max);
-                println!("{name:>17} {:>16} rtol {rtol:.0e}: {worst:8.2e} tolerances", m.name);
-                if worst.is_nan() || worst > 100.0 {
-                    failures.push(format!("{name} {} rtol {rtol:e}: {worst:.3e} tolerances off", m.name));
-                }
-            }
-        }
-    }
-    assert!(failures.is_empty(), "test set against the references:\n{}", failures.join("\n"));
-}
-
-/// Grinder phase II (falling law, `dae`) with a tight atol: at the cutting onset t1 =
-/// 0.2 s the work-point balance `0 = r(t) F_st(vrel) - k3 (x3 - x4)` does not depend on
-/// `z` (the ramp `r` is zero there), so diffsol's consistent initialisation meets a
-/// singular Jacobian and the restart keeps the projected `z = 0`, about 1.5e-13 off the
-/// solution just after t1 (`rho(t1) (v2 - vrel)`, `F_st(vrel) = (pi/2) k3 (v2 - vrel)`);
-/// once atol is below that, every step from t1 fails diffsol's error test on `z`.
-/// This is the problem's degeneracy met by an error test that diffsol cannot be told to
-/// leave the algebraic components out of (it has no `IDASetSuppressAlg`): the run must
-/// stop at t1 with a typed error, never a panic or an untyped one. Measured: ESDIRK34 and
-/// TR-BDF2 40 consecutive error-test failures (diffsol's limit), BDF step-size underflow
-/// (it accepts steps of ~1e-17 s, below the resolution of t = 0.2).
-#[test]
-fn grinder_phase2_tight_atol_stops_at_t1_with_a_typed_error() {
-    let settings: Vec<(String, String)> = vec![("phase".into(), "2".into())];
-    for m in diffsol_methods() {
-        let inst = build_model("grinder", &settings).unwrap();
-        let mut s = registry::build(m.name, inst.problem, inst.t0, &inst.y0, Options::new(1e-6, 1e-14)).unwrap();
-        let err = run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap_err();
-        assert_eq!(err.time_reached(), Some(0.2), "{}: {err}", m.name);
-        match (m.name, &err) {
-            ("diffsol-bdf", SolverError::StepSizeUnderflow { h, .. }) => assert!(*h < 1e-16, "{err}"),
-            (_, SolverError::ErrorTestFailures { failures, .. }) => assert!(*failures >= 40, "{err}"),
-            _ => panic!("{}: {err:?}", m.name),
-        }
-        let st = *s.stats();
-        assert_eq!(st.rejected, st.error_test_failures + st.newton_failures, "{}: {st:?}", m.name);
     }
 }

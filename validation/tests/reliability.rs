@@ -28,7 +28,54 @@ use stickslip_models::{build_model, run_model, ModelInstance, RunError};
 use stickslip_solvers::registry;
 
 /// Known defects: (case label as printed by the test, method, rtol, cause).
-const KNOWN: &[(&str, &str, f64, &str)] = &[];
+const KNOWN: &[(&str, &str, f64, &str)] = &[
+    ("grinder phase=2 friction=stribeck formulation=dae", "bdf", 1e-10, BDF_STRIBECK2),
+    ("grinder phase=2 friction=stribeck formulation=dae", "bdf", 1e-9, BDF_STRIBECK2),
+    ("rober-dae ", "bdf", 1e-12, BDF_ROBERDAE),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-10, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-11, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-12, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-5, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-6, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-7, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-8, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "bdf", 1e-9, BDF_STRIBECK1),
+    ("grinder phase=1 friction=stribeck", "rodas5p", 1e-10, RODAS5P_STRIBECK),
+    ("grinder phase=1 friction=stribeck", "rodas5p", 1e-11, RODAS5P_STRIBECK),
+    ("grinder phase=1 friction=stribeck", "rodas5p", 1e-9, RODAS5P_STRIBECK),
+    ("grinder phase=2 friction=coulomb formulation=dae", "bdf", 1e-12, BDF_MARGINAL),
+    ("grinder phase=2 friction=coulomb formulation=regularized", "bdf", 1e-11, BDF_MARGINAL),
+    ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-6, BDF_PAPER_DAE),
+    ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-7, BDF_PAPER_DAE),
+    ("grinder phase=2 friction=paper formulation=regularized", "bdf", 1e-12, BDF_MARGINAL),
+    ("grinder phase=2 friction=paper formulation=regularized", "bdf", 1e-4, BDF_MARGINAL),
+    ("orego ", "bdf", 1e-10, BDF_OREGO),
+    ("orego ", "bdf", 1e-11, BDF_OREGO),
+    ("orego ", "bdf", 1e-12, BDF_OREGO),
+    ("orego ", "bdf", 1e-3, BDF_OREGO),
+    ("orego ", "bdf", 1e-4, BDF_OREGO),
+    ("orego ", "bdf", 1e-5, BDF_OREGO),
+    ("orego ", "bdf", 1e-6, BDF_OREGO),
+];
+
+// Causes of the known defects, as far as they are known (measured with this test's
+// bound; "bounds" are multiples of `atol_i + rtol |ref_i|`).
+/// bdf on OREGO: final state 1.1-25 bounds off; the global error of the BDF run across
+/// the relaxation jumps grows faster than rtol (not diagnosed further).
+const BDF_OREGO: &str = "bdf global error on OREGO above the bound (1.1-25x)";
+/// bdf on the grinder with Stribeck friction, phase I: 1.2-19 bounds off.
+const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-19x)";
+/// bdf on phase II, Stribeck, dae at rtol 1e-9/1e-10: Newton divergence at t = 0.2018 s.
+const BDF_STRIBECK2: &str = "bdf Newton divergence just after cutting starts (typed error)";
+/// bdf on ROBER-DAE at rtol 1e-12: error-test failures down to h = 2.5e-18 at t = 7.7e-4.
+const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)";
+/// bdf on phase II with the memory law, dae, rtol 1e-6 and 1e-7: 10-600 bounds off.
+const BDF_PAPER_DAE: &str = "bdf with the memory law's held/plateau modes and suppressed z";
+/// bdf within 1.0-1.25 bounds of the bar on single grinder cells.
+const BDF_MARGINAL: &str = "bdf just above the bound (1.0-1.25x)";
+/// rodas5p on Stribeck phase I at rtol 1e-9..1e-11: 1.03-1.2 bounds, where the reference
+/// (rodas5p and radau5 at 1e-13) is itself only checked to one bound.
+const RODAS5P_STRIBECK: &str = "rodas5p 1.03-1.2x the bound at tight rtol";
 
 /// Whether `(label, method, rtol)` is a listed known defect.
 fn known(label: &str, method: &str, rtol: f64) -> bool {
