@@ -116,7 +116,21 @@ fn methods() -> Vec<(String, bool)> {
 #[test]
 fn work_precision_table() {
     let out = scratch("wp").join("wp");
-    let o = run(&["work-precision", "--model", "hires", "--rtols", "1e-4,1e-7,1e-10", "--out", out.to_str().unwrap()]);
+    // HIRES is stiff: dopri5 and tsit5 stop with a "problem is stiff" error by
+    // default. The table is what is tested here, so their stiffness detection is
+    // switched off through the one solver-option path (`--solver`), which the study
+    // applies to every method.
+    let o = run(&[
+        "work-precision",
+        "--model",
+        "hires",
+        "--rtols",
+        "1e-4,1e-7,1e-10",
+        "--solver",
+        "erk.detect_stiffness=false",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     for f in ["work_precision.csv", "work_precision.png", "work_precision.svg", "manifest.json"] {
         assert!(out.join(f).is_file(), "{f} missing");
