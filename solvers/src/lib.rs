@@ -13,6 +13,7 @@
 //!   extra functions during a run (extrema, integrals) without changing it.
 //! - [`Stats`] counts the work honestly; [`SolverError`] says why and where a run failed.
 
+pub mod builder;
 pub mod control;
 pub mod error;
 pub mod events;
@@ -28,11 +29,13 @@ pub mod norm;
 pub mod options;
 pub mod problem;
 mod small_lu;
+pub mod solve;
 pub mod stats;
 pub mod stepper;
 #[cfg(test)]
 mod test_problems;
 
+pub use builder::{BuildError, FnProblem, Ivp, Mass, OdeBuilder};
 pub use error::{Result, SolverError};
 pub use events::{Direction, EventLocator, EventOptions, EventSet, Root};
 pub use hybrid::{run_hybrid, run_hybrid_observed, HybridOptions, HybridRun, HybridSystem, ModeSwitch, Transition};
@@ -42,5 +45,6 @@ pub use methods::registry;
 pub use monitor::{Extrema, Monitor, MonitorLocator, MonitorLog};
 pub use options::{Atol, Options};
 pub use problem::{MassMatrix, OdeProblem};
+pub use solve::{solve_stepper, DenseOutput, Event, Output, Solution, SolveOptions};
 pub use stats::Stats;
 pub use stepper::Stepper;

@@ -126,9 +126,12 @@ impl DenseMatrix {
 
 impl Index<(usize, usize)> for DenseMatrix {
     type Output = f64;
+    /// # Panics
+    /// On an index outside the matrix (always checked: a row index past `nrows`
+    /// would otherwise land silently in the next column).
     #[inline]
     fn index(&self, (i, j): (usize, usize)) -> &f64 {
-        debug_assert!(i < self.nrows && j < self.ncols);
+        assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
         &self.data[j * self.nrows + i]
     }
 }
@@ -136,7 +139,7 @@ impl Index<(usize, usize)> for DenseMatrix {
 impl IndexMut<(usize, usize)> for DenseMatrix {
     #[inline]
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
-        debug_assert!(i < self.nrows && j < self.ncols);
+        assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
         &mut self.data[j * self.nrows + i]
     }
 }
