@@ -2,14 +2,20 @@
 //! overhead against the work that cannot be avoided: one Rosenbrock step on HIRES,
 //! the Jacobian evaluation and LU factorisation of the grinder's phase-II DAE
 //! iteration matrix, one event location on dense output, one BDF step and one
-//! BDF Newton (corrector) iteration on HIRES.
+//! BDF Newton (corrector) iteration on HIRES, and a whole HIRES solve with the
+//! hand-written problem against the same problem from closures (`OdeBuilder`), which
+//! should cost the same.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 use stickslip_benches::{model, model_with};
+use stickslip_models::testset::hires::Hires;
 use stickslip_solvers::linalg::{DenseMatrix, Lu};
 use stickslip_solvers::methods::bdf::Bdf;
-use stickslip_solvers::{registry, Direction, EventLocator, EventOptions, EventSet, OdeProblem, Options, Stepper};
+use stickslip_solvers::{
+    integrate_to, registry, Direction, EventLocator, EventOptions, EventSet, OdeBuilder, OdeProblem, Options,
+    SolveOptions, Stepper,
+};
 
 fn rosenbrock_step(c: &mut Criterion) {
     for method in ["rodas4", "rodas5p"] {
@@ -129,5 +135,33 @@ fn bdf_newton_iteration(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, rosenbrock_step, grinder_lu, event_location, bdf_step, bdf_newton_iteration);
+/// HIRES to its end time with rodas5p at rtol 1e-8: hand-written `OdeProblem` impl
+/// against a closure problem whose callbacks forward to it.
+fn closure_problem(c: &mut Criterion) {
+    let inst = model("hires");
+    let (y0, t_end) = (inst.y0.clone(), inst.t_end);
+    let opts = Options::new(1e-8, 1e-12);
+    c.bench_function("kernels/solve/hires/hand-written", |b| {
+        b.iter(|| {
+            let mut s = registry::build("rodas5p", Hires, 0.0, &y0, opts.clone()).unwrap();
+            integrate_to(&mut s, t_end).unwrap();
+            black_box(s.y()[0])
+        });
+    });
+    let ivp = OdeBuilder::new()
+        .init(0.0, &y0)
+        .rhs(|t, y, dy| Hires.rhs(t, y, dy))
+        .jacobian(|t, y, j| {
+            Hires.jacobian(t, y, j);
+        })
+        .autonomous()
+        .build()
+        .unwrap();
+    let solve = SolveOptions::from_options(opts);
+    c.bench_function("kernels/solve/hires/closures", |b| {
+        b.iter(|| black_box(ivp.solve("rodas5p", t_end, &solve).unwrap().y_final[0]));
+    });
+}
+
+criterion_group!(benches, rosenbrock_step, grinder_lu, event_location, bdf_step, bdf_newton_iteration, closure_problem);
 criterion_main!(benches);

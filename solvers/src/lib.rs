@@ -1,28 +1,49 @@
 //! # stickslip-solvers
 //!
-//! Integrators for stiff and non-smooth ODEs and index-1 DAEs `M y' = f(t, y)`.
+//! Integrators for stiff and non-smooth ODEs and index-1 DAEs `M y' = f(t, y)`:
+//! Rosenbrock methods (ROS3P, RODAS4, Rodas5P), a variable-order BDF, Radau IIA 5,
+//! explicit Runge–Kutta with dense output (DOPRI5, Tsit5), event location on dense
+//! output and a hybrid driver that switches modes (stick ↔ slip) exactly.
+//!
+//! A problem from closures, solved by a method chosen by name (this is
+//! `examples/quickstart.rs`, also the README's example):
+//!
+//! ```
+#![doc = include_str!("../examples/quickstart.rs")]
+//! ```
 //!
 //! A short tour:
-//! - [`OdeProblem`] is what a model implements: RHS, optional Jacobian, mass matrix.
+//! - [`OdeBuilder`] makes a problem from closures (RHS, Jacobian, `∂f/∂t`, mass
+//!   matrix) and checks it at build time; [`Ivp::solve`] runs any registered method
+//!   on it and returns a [`Solution`] (final state, output at times, a continuous
+//!   [`DenseOutput`], located [`Event`]s, the work counters).
+//! - [`OdeProblem`] is the trait behind it, for models that carry state: RHS,
+//!   optional Jacobian, mass matrix.
 //! - [`Options`] holds tolerances and limits; errors are measured in the WRMS norm ([`norm`]).
 //! - [`Stepper`] is the trait every method implements (`step`, `interpolate`, `reinit`);
-//!   the drivers in [`integrate`] are written once on top of it.
+//!   the drivers in [`integrate`] and [`solve_stepper`] are written once on top of it.
 //! - [`methods`] holds the methods; [`registry`] builds one by its name.
 //! - [`events`] locates zero crossings on dense output; [`hybrid`] runs multi-mode
 //!   systems (stick–slip) over any method with dense output; [`monitor`] observes
 //!   extra functions during a run (extrema, integrals) without changing it.
-//! - [`Stats`] counts the work honestly; [`SolverError`] says why and where a run failed.
+//! - [`Stats`] counts the work honestly; [`SolverError`] says why and where a run
+//!   failed, [`BuildError`] what a problem definition got wrong.
+//!
+//! The `examples/` folder shows Robertson as an ODE and a DAE, a Van der Pol method
+//! comparison, events with a direction, a user-defined stick–slip model with exact
+//! switching, and a work-precision loop over the registry
+//! (`cargo run --release --example NAME`).
 
 pub mod builder;
-pub mod control;
+mod control;
 pub mod error;
 pub mod events;
-pub mod fd;
+mod fd;
 pub mod hybrid;
-pub mod initial_step;
+mod initial_step;
 pub mod integrate;
 pub mod linalg;
-pub mod linalg_complex;
+mod linalg_complex;
 pub mod methods;
 pub mod monitor;
 pub mod norm;

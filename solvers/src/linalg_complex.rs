@@ -52,12 +52,6 @@ impl ComplexLu {
         }
     }
 
-    /// Dimension.
-    #[must_use]
-    pub fn dim(&self) -> usize {
-        self.n
-    }
-
     /// Mutable access to the column-major storage of the matrix to be factorised
     /// next (entry `(i, j)` at `j * n + i`): fill it, then call [`ComplexLu::factor`].
     pub fn matrix_mut(&mut self) -> &mut [c64] {
@@ -65,21 +59,7 @@ impl ComplexLu {
         &mut self.lu
     }
 
-    /// Sets the matrix from its real and imaginary parts: entry `(i, j)` becomes
-    /// `re[j n + i] + i·im[j n + i]` (both column-major, `n²` entries).
-    ///
-    /// # Panics
-    /// If the buffers do not have `n²` entries.
-    pub fn set_from_parts(&mut self, re: &[f64], im: &[f64]) {
-        assert!(re.len() == self.n * self.n && im.len() == self.n * self.n, "parts must be n × n");
-        self.factored = false;
-        for ((z, &r), &i) in self.lu.iter_mut().zip(re).zip(im) {
-            *z = c64::new(r, i);
-        }
-    }
-
-    /// Factorises the matrix previously written through [`ComplexLu::matrix_mut`]
-    /// or [`ComplexLu::set_from_parts`].
+    /// Factorises the matrix previously written through [`ComplexLu::matrix_mut`].
     ///
     /// # Errors
     /// [`Singular`] when a pivot is zero or the matrix holds NaN/infinity.
@@ -161,19 +141,25 @@ mod tests {
         for (x, t) in b.iter().zip(x_true) {
             assert!((x - t).norm() < 1e-14, "{x} vs {t}");
         }
-        assert_eq!(lu.dim(), 3);
+    }
+
+    /// Writes `re + i im` (both column-major) as the matrix to factorise.
+    fn set_from_parts(lu: &mut ComplexLu, re: &[f64], im: &[f64]) {
+        for ((z, &r), &i) in lu.matrix_mut().iter_mut().zip(re).zip(im) {
+            *z = c64::new(r, i);
+        }
     }
 
     #[test]
     fn from_parts_and_singular() {
         // [[1+i, 2+2i], [1, 2]] has proportional columns: singular.
         let mut lu = ComplexLu::new(2);
-        lu.set_from_parts(&[1.0, 1.0, 2.0, 2.0], &[1.0, 0.0, 2.0, 0.0]);
+        set_from_parts(&mut lu, &[1.0, 1.0, 2.0, 2.0], &[1.0, 0.0, 2.0, 0.0]);
         assert_eq!(lu.factor(), Err(Singular));
-        lu.set_from_parts(&[f64::NAN, 0.0, 0.0, 1.0], &[0.0; 4]);
+        set_from_parts(&mut lu, &[f64::NAN, 0.0, 0.0, 1.0], &[0.0; 4]);
         assert_eq!(lu.factor(), Err(Singular));
         // diag(1+i, 2i): x = b / diag.
-        lu.set_from_parts(&[1.0, 0.0, 0.0, 0.0], &[1.0, 0.0, 0.0, 2.0]);
+        set_from_parts(&mut lu, &[1.0, 0.0, 0.0, 0.0], &[1.0, 0.0, 0.0, 2.0]);
         lu.factor().unwrap();
         let mut b = [c64::new(2.0, 0.0), c64::new(0.0, 4.0)];
         lu.solve_in_place(&mut b);

@@ -2,7 +2,7 @@
 //!
 //! The measuring instruments of the validation suite (its tests live in `tests/`):
 //!
-//! - [`scd`]: significant correct digits against a reference, the accuracy measure
+//! - [`scd`](mod@scd): significant correct digits against a reference, the accuracy measure
 //!   of the Bari test set, so that our numbers compare with published tables.
 //! - [`order`]: fixed-step runs of a registered method and the least-squares slope of
 //!   log(error) against log(h), the observed convergence order.
