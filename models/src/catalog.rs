@@ -116,6 +116,12 @@ const MODELS: &[Entry] = &[
         build: testset::orego::build,
     },
     Entry {
+        name: "pollution",
+        summary: testset::pollution::SUMMARY,
+        specs: testset::pollution::specs,
+        build: testset::pollution::build,
+    },
+    Entry {
         name: "prothero-robinson",
         summary: testset::prothero_robinson::SUMMARY,
         specs: testset::prothero_robinson::specs,

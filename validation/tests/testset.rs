@@ -1,5 +1,5 @@
 //! Test-set accuracy (DESIGN.md section 5): significant correct digits (scd) on
-//! ROBER, HIRES, VDPOL and OREGO against published or independently computed
+//! ROBER, HIRES, VDPOL, OREGO and POLLU against published or independently computed
 //! references, ROBER's DAE form against its ODE form, and tolerance proportionality.
 //!
 //! Tolerances: each model's own default rule (`ModelInstance::default_atol`, the
@@ -88,6 +88,32 @@ fn scd_on_rober_hires_vdpol_at_rtol_1e_10() {
                 stats.steps, stats.rejected
             );
             assert!(d >= MIN_SCD, "{name} with {method}: scd {d:.2} < {MIN_SCD}; y = {y:?}");
+        }
+    }
+}
+
+/// POLLU (20 species) against the test set's published reference at t = 60, with
+/// every own stiff method from loose to tight tolerances: each component within
+/// 100 (atol + rtol |ref|) (the reliability bound; with the default atol = rtol·1e-4
+/// O1D, at 4e-18, is an absolute-error component, as in the test set's own
+/// mixed-error tables), and the error falling as rtol falls.
+#[test]
+fn pollution_against_its_published_reference() {
+    for method in registry::methods().filter(|m| matches!(m.family, "rosenbrock" | "radau" | "bdf")) {
+        let mut worst_prev = f64::INFINITY;
+        for rtol in [1e-4, 1e-7, 1e-10] {
+            let (y, reference, stats) = run("pollution", method.name, rtol);
+            let atol = rtol * 1e-4;
+            let worst =
+                y.iter().zip(&reference).map(|(a, r)| (a - r).abs() / (atol + rtol * r.abs())).fold(0.0, f64::max);
+            let digits = scd(&y[..15], &reference[..15]).min(scd(&y[16..], &reference[16..]));
+            println!(
+                "pollution {:>8} rtol {rtol:e}: worst {worst:.2} bounds, scd (without O1D) {digits:.2}, {} steps, {} LUs",
+                method.name, stats.steps, stats.lu_decomps
+            );
+            assert!(worst <= 100.0, "{} at rtol {rtol:e}: {worst:.1} x (atol + rtol |ref|)", method.name);
+            assert!(worst * rtol < worst_prev, "{}: no gain at rtol {rtol:e}", method.name);
+            worst_prev = worst * rtol;
         }
     }
 }

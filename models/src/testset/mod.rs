@@ -8,6 +8,7 @@ pub const ATOL_SCALE: f64 = 1e-4;
 
 pub mod hires;
 pub mod orego;
+pub mod pollution;
 pub mod prothero_robinson;
 pub mod rober;
 pub mod vdpol;
