@@ -42,6 +42,7 @@ pub const CASES: &[Case] = &[
     Case { label: "hires", model: "hires", settings: &[], explicit_ok: false },
     Case { label: "vdpol", model: "vdpol", settings: &[], explicit_ok: false },
     Case { label: "orego", model: "orego", settings: &[], explicit_ok: false },
+    Case { label: "pollution", model: "pollution", settings: &[], explicit_ok: false },
     Case { label: "grinder-phase1", model: "grinder", settings: &[("phase", "1")], explicit_ok: false },
     Case {
         label: "grinder-phase2-dae",

@@ -71,7 +71,7 @@ fn list_names_every_model_and_method() {
     let v = list_json();
     let models = names(&v, "models");
     let methods = names(&v, "methods");
-    for m in ["rober", "rober-dae", "hires", "vdpol", "orego", "prothero-robinson"] {
+    for m in ["rober", "rober-dae", "hires", "vdpol", "orego", "pollution", "prothero-robinson"] {
         assert!(models.iter().any(|n| n == m), "model {m} missing from {models:?}");
     }
     assert!(methods.iter().any(|n| n == "ros3p"), "{methods:?}");
