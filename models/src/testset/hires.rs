@@ -13,7 +13,7 @@
 //! ```
 //! `y(0) = (1, 0, 0, 0, 0, 0, 0, 0.0057)`, `t_end = 321.8122`.
 
-use crate::catalog::{ModelInstance, Reference};
+use crate::catalog::ModelInstance;
 use crate::error::ModelError;
 use crate::params::{ParamSet, ParamSpec};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
@@ -95,16 +95,14 @@ impl OdeProblem for Hires {
     }
 }
 
+/// The published problem: initial state, end time and reference.
+const PUBLISHED: super::Published =
+    super::Published { name: "hires", y0: &Y0, t_end: T_END, reference: &REFERENCE, source: SOURCE };
+
 /// Parameters: only `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
-    vec![ParamSpec::number(
-        "t_end",
-        T_END,
-        "",
-        super::END_TIME,
-        "end time (published: 321.8122; the reference applies only there)",
-    )]
+    PUBLISHED.specs("end time (published: 321.8122; the reference applies only there)")
 }
 
 /// Builds HIRES; the published reference is attached only at the published `t_end`.
@@ -112,19 +110,7 @@ pub fn specs() -> Vec<ParamSpec> {
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite or non-positive `t_end`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let t_end = set.number("t_end")?;
-    Ok(ModelInstance {
-        name: "hires",
-        problem: crate::contact::smooth(Hires),
-        t0: 0.0,
-        y0: Y0.to_vec(),
-        t_end,
-        state_names: (1..=8).map(|i| format!("y{i}")).collect(),
-        parameters: Vec::new(),
-        reference: (t_end == T_END).then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE }),
-        sliding_velocity: None,
-        atol_scale: vec![super::ATOL_SCALE; 8],
-    })
+    PUBLISHED.build(set, Hires, (1..=8).map(|i| format!("y{i}")).collect())
 }
 
 #[cfg(test)]

@@ -21,7 +21,7 @@
 //! (reproduced e.g. in deTestSet's `examples/orego.R`), agrees to 12.8 digits:
 //! it was computed in double precision and is not used here.
 
-use crate::catalog::{ModelInstance, Reference};
+use crate::catalog::ModelInstance;
 use crate::error::ModelError;
 use crate::params::{ParamSet, ParamSpec};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
@@ -80,36 +80,22 @@ impl OdeProblem for Orego {
     }
 }
 
+/// The published problem: initial state, end time and reference.
+const PUBLISHED: super::Published =
+    super::Published { name: "orego", y0: &Y0, t_end: T_END, reference: &REFERENCE, source: SOURCE };
+
 /// Parameters: only `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
-    vec![ParamSpec::number(
-        "t_end",
-        T_END,
-        "",
-        super::END_TIME,
-        "end time (published: 360; the reference applies only there)",
-    )]
+    PUBLISHED.specs("end time (published: 360; the reference applies only there)")
 }
 
-/// Builds OREGO; the reference is attached only at `t_end = 360`.
+/// Builds OREGO; the published reference is attached only at the published `t_end`.
 ///
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite or non-positive `t_end`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let t_end = set.number("t_end")?;
-    Ok(ModelInstance {
-        name: "orego",
-        problem: crate::contact::smooth(Orego),
-        t0: 0.0,
-        y0: Y0.to_vec(),
-        t_end,
-        state_names: (1..=3).map(|i| format!("y{i}")).collect(),
-        parameters: Vec::new(),
-        reference: (t_end == T_END).then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE }),
-        sliding_velocity: None,
-        atol_scale: vec![super::ATOL_SCALE; 3],
-    })
+    PUBLISHED.build(set, Orego, (1..=3).map(|i| format!("y{i}")).collect())
 }
 
 #[cfg(test)]

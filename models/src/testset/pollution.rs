@@ -10,7 +10,7 @@
 //! concentrations), so the two cannot disagree; a test checks both against the test
 //! set's reaction list and finite differences.
 
-use crate::catalog::{ModelInstance, Reference};
+use crate::catalog::ModelInstance;
 use crate::error::ModelError;
 use crate::params::{ParamSet, ParamSpec};
 use stickslip_solvers::{DenseMatrix, OdeProblem};
@@ -182,36 +182,22 @@ impl OdeProblem for Pollution {
     }
 }
 
+/// The published problem: initial state, end time and reference.
+const PUBLISHED: super::Published =
+    super::Published { name: "pollution", y0: &Y0, t_end: T_END, reference: &REFERENCE, source: SOURCE };
+
 /// Parameters: only `t_end`.
 #[must_use]
 pub fn specs() -> Vec<ParamSpec> {
-    vec![ParamSpec::number(
-        "t_end",
-        T_END,
-        "",
-        super::END_TIME,
-        "end time in minutes (published: 60; the reference applies only there)",
-    )]
+    PUBLISHED.specs("end time in minutes (published: 60; the reference applies only there)")
 }
 
-/// Builds POLLU; the published reference is attached only at the published `t_end`.
+/// Builds POLLUTION; the published reference is attached only at the published `t_end`.
 ///
 /// # Errors
 /// [`ModelError::InvalidValue`] for a non-finite or non-positive `t_end`.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let t_end = set.number("t_end")?;
-    Ok(ModelInstance {
-        name: "pollution",
-        problem: crate::contact::smooth(Pollution),
-        t0: 0.0,
-        y0: Y0.to_vec(),
-        t_end,
-        state_names: SPECIES.iter().map(|s| (*s).to_string()).collect(),
-        parameters: Vec::new(),
-        reference: (t_end == T_END).then(|| Reference { y: REFERENCE.to_vec(), source: SOURCE }),
-        sliding_velocity: None,
-        atol_scale: vec![super::ATOL_SCALE; N],
-    })
+    PUBLISHED.build(set, Pollution, SPECIES.iter().map(|s| (*s).to_string()).collect())
 }
 
 #[cfg(test)]
