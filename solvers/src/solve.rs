@@ -312,6 +312,20 @@ impl<P: OdeProblem + Clone + 'static> Ivp<P> {
 /// and events of `opts` (its `options` were given to the stepper when it was built
 /// and are not used here).
 ///
+/// A method chosen by type rather than by name, on a problem borrowed rather than
+/// cloned:
+///
+/// ```
+/// use stickslip_solvers::methods::rosenbrock::{rodas5p::RODAS5P, Rosenbrock};
+/// use stickslip_solvers::{solve_stepper, OdeBuilder, Options, Output, SolveOptions};
+/// let ivp = OdeBuilder::new().init(0.0, [1.0]).rhs(|_t, y, dy| dy[0] = -y[0]).build().unwrap();
+/// let opts = Options::new(1e-10, 1e-12);
+/// let mut stepper = Rosenbrock::new(ivp.problem(), &RODAS5P, ivp.t0(), ivp.y0(), opts).unwrap();
+/// let sol = solve_stepper(&mut stepper, 1.0, &SolveOptions::new(1e-10, 1e-12).output(Output::Steps)).unwrap();
+/// assert!((sol.y_final()[0] - (-1.0f64).exp()).abs() < 1e-9);
+/// assert_eq!(sol.output.len(), sol.stats.steps + 1);
+/// ```
+///
 /// # Errors
 /// An invalid interval or output times, events or [`Output::Dense`] with a method
 /// that has no dense output, or the method's failure with the time it reached.
