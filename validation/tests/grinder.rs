@@ -237,6 +237,36 @@ fn methods_agree_to_their_tolerance() {
 /// t = 0.04751 s for both methods and rtol 1e-3..1e-10, within 0.1 ms of the first
 /// slip at t = 0.0475 s, with h|λ| at 3.26..4.87 (boundaries 3.31, 3.51). The bound
 /// asserted: before the end of that first slip (0.0628 s), t < 0.06 s, and fewer than 5000 steps.
+/// A strongly falling law at breakaway: with F0 = 1e5 N the curve's negative damping
+/// `F0 A B / m1` is 1.1e5/s, so any error that puts the table on the wrong side of
+/// `v1 = 0` just after a breakaway grows by e in 9 us. Until the slip modes held the
+/// force at `F0` below zero (`FrictionLaw::branch`), rodas5p and rodas4 at rtol 1e-6
+/// slipped backwards from the second breakaway to the end of the run, with exit 0
+/// (x1(20) = -0.0569 instead of 0.0181). Expected values: radau5 at rtol 1e-11, which
+/// agrees with bdf at rtol 1e-11 (x1(20) = 0.018077, period 4.519297 s: measured).
+#[test]
+fn strong_breakaway_slips_forwards_at_loose_tolerances() {
+    let p = GrinderParams { f0: 1e5, ..falling() };
+    let t_end = 20.0;
+    let reference = run(&p, "radau5", 1e-11, 1e-14, t_end, &[]);
+    let ref_cycles = stick_cycles(&reference.out.switches);
+    assert!(ref_cycles.len() >= 3, "reference: {:?}", reference.out.switches);
+    for method in ["rodas5p", "rodas4", "ros3p", "radau5", "bdf"] {
+        for rtol in [1e-4, 1e-6] {
+            let r = run(&p, method, rtol, rtol * 1e-3, t_end, &[]);
+            let cycles = stick_cycles(&r.out.switches);
+            assert_eq!(cycles.len(), ref_cycles.len(), "{method} rtol {rtol:e}: {:?}", r.out.switches);
+            // The table never moves backwards, and ends stuck where the reference does.
+            assert!(r.y_end[1] >= 0.0, "{method} rtol {rtol:e}: v1(20) = {}", r.y_end[1]);
+            let rel = (r.y_end[0] - reference.y_end[0]).abs() / reference.y_end[0];
+            assert!(rel < 1e-3, "{method} rtol {rtol:e}: x1(20) = {} vs {}", r.y_end[0], reference.y_end[0]);
+            for (c, rc) in cycles.iter().zip(&ref_cycles) {
+                assert!((c.period - rc.period).abs() < 1e-3 * rc.period, "{method} rtol {rtol:e}: {c:?} vs {rc:?}");
+            }
+        }
+    }
+}
+
 #[test]
 fn explicit_methods_refuse_the_stiff_grinder() {
     let p = GrinderParams::default();

@@ -132,29 +132,29 @@ impl FrictionLaw {
 
     /// The sliding curve continued to every argument `u`, with its derivative: for
     /// `u >= 0` it is `(S(u), S'(u))`. A slip mode of sign `s` uses `S(s v1)`;
-    /// arguments `u < 0` occur only inside the step in which that mode ends (its
-    /// stages and dense output run a little past `v1 = 0` before the event is
-    /// located and the state projected onto `v1 = 0`), so the continuation only has
-    /// to be smooth and finite there: each formula's own continuation (Coulomb
-    /// constant, Stribeck as written), for the `A B` laws `F0 / (1 + A B u)` while
-    /// `1 + A B u >= 1/2` (down to -2.1 mm/s at the paper's values) and its tangent
-    /// line below that, so the pole at `1 + A B u = 0` is never reached.
+    /// arguments `u < 0` are outside the mode's domain. They occur inside the step in
+    /// which the mode ends (its stages and dense output run a little past `v1 = 0`
+    /// before the event is located and the state projected onto `v1 = 0`) and, at a
+    /// breakaway, when the first steps drift to the wrong side of `v1 = 0`. The
+    /// continuation must not create dynamics there. Coulomb is constant and Stribeck
+    /// is continued as written (its viscous term makes the slope at 0 positive).
+    ///
+    /// The `A B` laws are held at their value at rest, `F0` (slope 0). Their own
+    /// continuation `F0 / (1 + A B u)` has the slope of the curve at 0, `-F0 A B`: a
+    /// negative damping that, at a breakaway (where `v1' = (H - F0)/m1` starts at
+    /// 0), amplifies any wrong-side error at the rate `F0 A B / m1 - c1 / m1`. That
+    /// is 650/s at the defaults and 1.1e5/s at `F0 = 1e5`, where rodas5p at rtol 1e-6
+    /// slipped backwards for the rest of the run with exit 0 (the guard `v1 = 0`
+    /// starts at exactly 0 and cannot fire). Held at `F0`, the wrong side has
+    /// `v1' = (H - F0 - c1 v1)/m1 > 0` and returns to the physical one. The price is
+    /// a kink at `v1 = 0` inside the step that ends a slip; it is located there.
     #[must_use]
     pub fn branch(&self, u: f64) -> (f64, f64) {
         if u >= 0.0 {
             return (self.sliding(u), self.sliding_dv(u));
         }
         match *self {
-            FrictionLaw::Paper { f0, a, b } | FrictionLaw::Falling { f0, a, b } => {
-                let ab = a * b * MM_PER_M;
-                let q = 1.0 + ab * u;
-                if q >= 0.5 {
-                    (f0 / q, -f0 * ab / (q * q))
-                } else {
-                    let d = -4.0 * f0 * ab;
-                    (2.0 * f0 + d * (u + 0.5 / ab), d)
-                }
-            }
+            FrictionLaw::Paper { f0, .. } | FrictionLaw::Falling { f0, .. } => (f0, 0.0),
             FrictionLaw::Coulomb { mu_k, fn_, .. } => (mu_k * fn_, 0.0),
             FrictionLaw::Stribeck { fc, fs, vs, sigma2 } => {
                 (stribeck(u, fc, fs, vs, sigma2), stribeck_dv(u, fc, fs, vs, sigma2))
@@ -252,23 +252,25 @@ mod tests {
     }
 
     #[test]
-    fn branch_continues_the_curve_smoothly_past_zero() {
+    fn branch_continues_the_curve_past_zero_without_negative_damping() {
         for law in laws() {
             for &u in &[0.0, 1e-4, 2e-3] {
                 assert_eq!(law.branch(u), (law.sliding(u), law.sliding_dv(u)));
             }
-            // value and slope continuous at 0 and at the switch to the tangent line
-            let h = 1e-9;
+            // ... continuous at 0 ...
             let (f0, d0) = law.branch(0.0);
-            let (fm, dm) = law.branch(-h);
-            assert!(
-                (fm - (f0 - d0 * h)).abs() < 1e-9 * f0.abs().max(1.0) && (dm - d0).abs() < 1e-4 * d0.abs().max(1.0)
-            );
-            for &u in &[-1e-4, -2e-3, -5e-3, -0.1] {
+            let (fm, _) = law.branch(-1e-9);
+            assert!((fm - f0).abs() <= 1e-9 * d0.abs() + 1e-12 * f0.abs(), "{law:?}: {fm} vs {f0}");
+            for &u in &[-1e-9, -1e-4, -2e-3, -5e-3, -0.1] {
                 let (f, d) = law.branch(u);
-                let k = 1e-9;
+                assert!(f.is_finite() && d.is_finite(), "{law:?} u={u}");
+                // No slope below 0 that would push a slip mode further to the wrong
+                // side (d < 0 is negative damping) ...
+                assert!(d >= 0.0, "{law:?} u={u}: slope {d}");
+                // The derivative matches the value (finite differences).
+                let k = 1e-10;
                 let fd = (law.branch(u + k).0 - law.branch(u - k).0) / (2.0 * k);
-                assert!(f.is_finite() && (fd - d).abs() <= 1e-5 * d.abs().max(1e3), "{law:?} u={u}: {d} vs {fd}");
+                assert!((fd - d).abs() <= 1e-5 * d.abs().max(1e3), "{law:?} u={u}: {d} vs {fd}");
             }
         }
     }
