@@ -161,6 +161,7 @@ impl Options {
             "max_steps" => self.max_steps = count()?,
             "bdf.max_order" => self.bdf.max_order = count()?,
             "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
+            "bdf.ndf" => self.bdf.ndf = flag()?,
             "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
             _ => {
                 let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
@@ -300,6 +301,7 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf.suppress_algebraic",
         "bdf: leave all algebraic components out of the error test (true) or none (false); default: as the model declares",
     ),
+    ("bdf.ndf", "bdf: numerical differentiation formulas (Klopfenstein-Shampine kappa, as ode15s) instead of BDF; default false"),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
 ];
 

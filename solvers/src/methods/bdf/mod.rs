@@ -50,6 +50,16 @@
 //! `η ∈ [0.1, 1]` from the estimate (at most 0.2 after two failures); after three, the
 //! order is lowered; at order one the derivative is re-evaluated.
 //!
+//! # NDF variant
+//! With [`BdfOptions::ndf`] (`--solver bdf.ndf=true`) the formulas are the numerical
+//! differentiation formulas of Klopfenstein and Shampine, as in ode15s (Shampine &
+//! Reichelt 1997), diffsol and Julia's FBDF: order `k` adds `-κ_k γ_k (y_n -
+//! y_n(pred))` to the BDF, which in Nordsieck form only scales the corrector's `l_1`
+//! by `1 - κ_k` (the history update is unchanged) and the error-test constants by the
+//! ratio of the error constants ([`ndf_error_factor`]). Measured here it takes 3–15 %
+//! fewer steps than the BDF at equal accuracy on HIRES, ROBER, OREGO and VDPOL, not
+//! consistently, so it is not the default (docs/methods.md).
+//!
 //! # Algebraic components
 //! For index-1 DAEs the algebraic components converge with the order of the formula
 //! (Brenan, Campbell & Petzold, ch. 3), so the predictor–corrector estimate is valid for
@@ -133,11 +143,15 @@ pub struct BdfOptions {
     /// every algebraic component (IDA's `IDASetSuppressAlg` with the full `id`
     /// vector), `Some(false)` keeps all of them in.
     pub suppress_algebraic: Option<bool>,
+    /// Use the numerical differentiation formulas (NDF, Klopfenstein–Shampine) instead
+    /// of the BDF: each order `k` adds `-κ_k γ_k (y_n - y_n(pred))` to the formula
+    /// (Shampine & Reichelt 1997), see [`ndf_error_factor`].
+    pub ndf: bool,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
-        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None }
+        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None, ndf: false }
     }
 }
 
@@ -186,6 +200,36 @@ const ADDON: f64 = 1e-6;
 /// Steps to wait before an order change after a restart at order one [LONG_WAIT].
 const LONG_WAIT: usize = 10;
 
+/// The NDF coefficients `κ_k`, `k = 0..=5` (index 0 unused), of Shampine & Reichelt,
+/// "The MATLAB ODE Suite", SIAM J. Sci. Comput. 18 (1997), Table 1; `κ_5 = 0` (the
+/// order-5 NDF is the BDF).
+const KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
+
+/// `l_1` of the corrector of order `k` (`1 - κ_k` times the BDF's `γ_k = Σ_{j<=k} 1/j`).
+///
+/// The NDF of order `k` is `Σ_{j<=k} ∇^j y_n / j - κ_k γ_k (y_n - y_n(pred)) = h f_n`.
+/// With `y_n = y_n(pred) + Δ` and the Nordsieck history interpolating the past
+/// values (so that `Σ_j ∇^j y_n(pred) / j = z_1(pred)`), this is
+/// `z_1(pred) + (1 - κ_k) γ_k Δ = h f_n`: the BDF's corrector with `l_1` scaled by
+/// `1 - κ_k`, while the history update `z += l Δ` stays the BDF's (it only makes the
+/// polynomial interpolate `y_n`).
+fn ndf_l1_factor(k: usize) -> f64 {
+    1.0 - KAPPA.get(k).copied().unwrap_or(0.0)
+}
+
+/// The ratio of the NDF's local error constant to the BDF's at order `k`.
+///
+/// Residual of the NDF: `-(κ_k γ_k + 1/(k+1)) h^(k+1) y^(k+1)` (Shampine & Reichelt
+/// 1997, eq. 2.4), against `-(1/(k+1)) h^(k+1) y^(k+1)` for the BDF; the error in
+/// `y_n` is the residual divided by the coefficient of `y_n`, `(1 - κ_k) γ_k` against
+/// `γ_k`. So the error estimate `tq_2 ‖Δ‖` of the BDF is scaled by
+/// `(1 + (k+1) κ_k γ_k) / (1 - κ_k)` (0.53, 0.45, 0.37, 0.55, 1 for `k` = 1..5).
+fn ndf_error_factor(k: usize) -> f64 {
+    let kappa = KAPPA.get(k).copied().unwrap_or(0.0);
+    let gamma: f64 = (1..=k).map(|j| 1.0 / j as f64).sum();
+    (1.0 + (k as f64 + 1.0) * kappa * gamma) / (1.0 - kappa)
+}
+
 /// The variable-order BDF integrator (registered as `bdf`).
 #[derive(Debug)]
 pub struct Bdf<P> {
@@ -213,6 +257,8 @@ pub struct Bdf<P> {
     /// `tau[i]`: the `i`-th most recent accepted step size.
     tau: [f64; LEN],
     l: [f64; LEN],
+    /// Leading coefficient of the corrector equation: `l[1]`, times `1 - κ_q` for the NDF.
+    l1_corr: f64,
     tq: [f64; 6],
     /// `(q, h, tau)` the coefficients in `l` and `tq` were computed for: at a
     /// constant step and order they repeat, and are not recomputed.
@@ -301,6 +347,7 @@ impl<P: OdeProblem> Bdf<P> {
             h_next: 0.0,
             tau: [0.0; LEN],
             l: [0.0; LEN],
+            l1_corr: 1.0,
             tq: [0.0; 6],
             coefficients_for: None,
             qwait: 2,
@@ -540,8 +587,16 @@ impl<P: OdeProblem> Bdf<P> {
         let c = nordsieck::coefficients(self.q, self.h, &self.tau);
         self.l = c.l;
         self.tq = c.tq;
+        self.l1_corr = self.l[1];
+        if self.bdf.ndf {
+            let q = self.q;
+            self.l1_corr *= ndf_l1_factor(q);
+            self.tq[1] *= ndf_error_factor(q - 1);
+            self.tq[2] *= ndf_error_factor(q);
+            self.tq[3] *= ndf_error_factor(q + 1);
+        }
         self.tq[4] = newton::NEWTON_COEF / self.tq[2];
-        self.gamma = self.h / self.l[1];
+        self.gamma = self.h / self.l1_corr;
     }
 
     /// Bookkeeping of an accepted step of size `h` ending at `t_new`.

@@ -191,7 +191,7 @@ impl<P: OdeProblem> Bdf<P> {
         let n = self.n;
         let (z0, rest) = self.z.split_at(n);
         let z1 = &rest[..n];
-        let (gamma, rl1) = (self.gamma, 1.0 / self.l[1]);
+        let (gamma, rl1) = (self.gamma, 1.0 / self.l1_corr);
         let mass = self.problem.mass();
         if mass.is_identity() {
             for (((d, &f), &a), &b) in self.delta.iter_mut().zip(&self.fcur).zip(z1).zip(&self.acor) {

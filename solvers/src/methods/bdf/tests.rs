@@ -163,6 +163,63 @@ fn fixed_order_from_exact_history_converges_with_order_k() {
     }
 }
 
+/// The NDF variant at fixed order k from exact history and fixed steps, against the
+/// published coefficients (Shampine & Reichelt 1997, eq. 2.4 and Table 1:
+/// κ = -0.1850, -1/9, -0.0823, -0.0415; γ_k = Σ_{j<=k} 1/j). Its residual constant is
+/// `κ_k γ_k + 1/(k+1)` against the BDF's `1/(k+1)`, so by hand:
+/// - the global error (LMM theory: error constant over σ(1) = 1 for both) is
+///   `1 + (k+1) κ_k γ_k` = 0.6300, 0.5000, 0.3965, 0.5677 times the BDF's;
+/// - the error of one step from exact past values (the residual over the coefficient
+///   of `y_n`, `(1 - κ_k) γ_k` against `γ_k`) is that divided by `1 - κ_k`:
+///   0.5316, 0.4500, 0.3663, 0.5451 times the BDF's, the factor the error estimate
+///   is scaled with.
+///
+/// Both ratios hold to leading order in h (the next term is ~1% at these h). Had
+/// the corrector kept the BDF's leading coefficient, both would be 1.
+#[test]
+fn ndf_has_order_k_and_the_published_error_constants() {
+    let exact = |t: f64| 1.0 / (1.0 + t);
+    let global = [0.6300, 0.5000, 0.3965, 0.5677];
+    let local = [0.5316, 0.4500, 0.3663, 0.5451];
+    let error = |k: usize, steps: usize, t_end: f64, ndf: bool| {
+        let h = 1.0 / steps as f64;
+        let opts = Options::new(1.0, 1.0).with_fixed_step(h);
+        let bdf = BdfOptions { ndf, ..BdfOptions::fixed(k) };
+        let mut s = Bdf::with_options(Riccati, 0.0, &[1.0], opts, bdf).unwrap();
+        let past: Vec<f64> = (1..=k).map(|i| exact(-(i as f64) * h)).collect();
+        s.set_history(h, &past).unwrap();
+        integrate_to(&mut s, t_end).unwrap();
+        s.y()[0] - exact(t_end)
+    };
+    for k in 1..=4 {
+        let (e1, e2) = (error(k, 128, 1.0, true), error(k, 256, 1.0, true));
+        let order = (e1 / e2).log2();
+        let ratio = e2 / error(k, 256, 1.0, false);
+        let h = 1.0 / 512.0;
+        let one_step = error(k, 512, h, true) / error(k, 512, h, false);
+        println!("k = {k}: NDF order {order:.3}, global ratio {ratio:.4}, one-step ratio {one_step:.4}");
+        assert!((order - k as f64).abs() < 0.1, "k = {k}: order {order}");
+        assert!((ratio / global[k - 1] - 1.0).abs() < 0.03, "k = {k}: global ratio {ratio}");
+        assert!((one_step / local[k - 1] - 1.0).abs() < 0.03, "k = {k}: one-step ratio {one_step}");
+    }
+}
+
+/// Adaptive NDF runs meet the tolerance like the BDF ones (the error estimate is
+/// scaled with the NDF's error constant, not left at the BDF's).
+#[test]
+fn adaptive_ndf_run_meets_the_tolerance() {
+    for rtol in [1e-4, 1e-7, 1e-10] {
+        let mut opts = Options::new(rtol, rtol);
+        opts.bdf.ndf = true;
+        let p = StiffLinear { calls: Cell::new(0), analytic: true };
+        let mut s = Bdf::new(p, 0.0, &[0.5, 1.0], opts).unwrap();
+        integrate_to(&mut s, 10.0).unwrap();
+        let err = max_diff(s.y(), &stiff_exact(10.0));
+        println!("rtol {rtol:e}: error {err:e}, steps {}", s.stats().steps);
+        assert!(err < 100.0 * rtol, "rtol {rtol:e}: error {err:e}");
+    }
+}
+
 #[test]
 fn dense_output_matches_the_step_ends_and_is_accurate_inside() {
     let mut s = Bdf::new(Riccati, 0.0, &[1.0], Options::new(1e-9, 1e-9)).unwrap();
