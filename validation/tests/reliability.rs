@@ -60,12 +60,19 @@ const KNOWN: &[(&str, &str, f64, &str)] = &[
 
 // Causes of the known defects, as far as they are known (measured with this test's
 // bound; "bounds" are multiples of `atol_i + rtol |ref_i|`).
-/// bdf on OREGO: final state 1.1-25 bounds off; the global error of the BDF run across
-/// the relaxation jumps grows faster than rtol (not diagnosed further).
+/// bdf on OREGO: final state 1.1-25 bounds off; the global error jumps at the relaxation
+/// spikes (t = 20, 60-80, 270-290 at rtol 1e-4). CVODE 6.4.1 (BDF, dense, same rtol and
+/// atol) does the same or worse: 3.6 bounds at rtol 1e-6 (bdf 1.2), and at 1e-4 it stops
+/// with repeated error-test failures at t = 270.5; the NDF variant does not cure it.
 const BDF_OREGO: &str = "bdf global error on OREGO above the bound (1.1-25x)";
-/// bdf on the grinder with Stribeck friction, phase I: 1.2-19 bounds off.
+/// bdf on the grinder with Stribeck friction, phase I: 1.2-19 bounds off. The switch
+/// times drift linearly over the 41 switches (phase error of the stick-slip cycle),
+/// about 3x rodas5p's drift at the same rtol; rodas5p itself is at 1.0-1.2 bounds.
 const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-19x)";
 /// bdf on phase II, Stribeck, dae at rtol 1e-9/1e-10: Newton divergence at t = 0.2018 s.
+/// After the stick event at 0.20180 s the corrections of the suppressed `z` alternate in
+/// sign and grow ~3x per step while the order climbs to 5 (z steers nothing); with
+/// `bdf.suppress_algebraic=false` or `bdf.ndf=true` both runs succeed.
 const BDF_STRIBECK2: &str = "bdf Newton divergence just after cutting starts (typed error)";
 /// bdf on ROBER-DAE at rtol 1e-12: error-test failures down to h = 2.5e-18 at t = 7.7e-4.
 const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)";
