@@ -165,3 +165,36 @@ fn solve_refuses_what_it_cannot_do() {
     assert!(dae.solve("dopri5", 1.0, &o).is_err());
     assert!(dae.solve("radau5", 1.0, &o).is_ok());
 }
+
+#[test]
+fn hostile_problems_fail_with_typed_errors() {
+    let o = SolveOptions::new(1e-6, 1e-9);
+    // 0 = 1: an algebraic equation no state satisfies.
+    let impossible = OdeBuilder::new()
+        .init(0.0, [1.0, 0.0])
+        .rhs(|_t, y, dy| {
+            dy[0] = -y[0];
+            dy[1] = 1.0;
+        })
+        .mass_diagonal([1.0, 0.0])
+        .build()
+        .unwrap();
+    // y' = y², y(0) = 1: blows up at t = 1.
+    let blow_up = OdeBuilder::new().init(0.0, [1.0]).rhs(|_t, y, dy| dy[0] = y[0] * y[0]).build().unwrap();
+    // An RHS that turns NaN later in the run (y < 0.5 happens at t = ln 2).
+    let nan_later = OdeBuilder::new()
+        .init(0.0, [1.0])
+        .rhs(|_t, y, dy| dy[0] = if y[0] < 0.5 { f64::NAN } else { -y[0] })
+        .build()
+        .unwrap();
+    for method in registry::methods().map(|m| m.name) {
+        if registry::method_info(method).unwrap().dae {
+            let e = impossible.solve(method, 1.0, &o);
+            assert!(e.is_err(), "{method}: 0 = 1 solved: {:?}", e.map(|s| s.y_final));
+        }
+        let e = blow_up.solve(method, 2.0, &o).expect_err(method);
+        assert!(e.time_reached().is_some_and(|t| t < 1.0 + 1e-3), "{method}: {e}");
+        let e = nan_later.solve(method, 2.0, &o).expect_err(method);
+        assert!(e.time_reached().is_some_and(|t| t < 0.75), "{method}: {e}");
+    }
+}
