@@ -63,6 +63,18 @@ pub enum SolverError {
         /// Time reached.
         t: f64,
     },
+    /// An external solver (the diffsol adapters) failed for a reason with no typed
+    /// counterpart here: an unexpected error of its own, or a panic caught at the
+    /// adapter's boundary (the stepper then refuses to step until it is restarted).
+    #[error("{solver} failed at t = {t:e}: {message}")]
+    External {
+        /// Time reached.
+        t: f64,
+        /// Which solver.
+        solver: &'static str,
+        /// Its message.
+        message: String,
+    },
     /// The right-hand side or the state became NaN or infinite.
     #[error("non-finite state or right-hand side at t = {t:e}")]
     NonFinite {
@@ -118,6 +130,7 @@ impl SolverError {
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }
+            | Self::External { t, .. }
             | Self::NonFinite { t }
             | Self::Zeno { t, .. }
             | Self::Stiff { t, .. } => Some(t),

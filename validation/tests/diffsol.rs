@@ -11,7 +11,7 @@
 
 use stickslip_models::build_model;
 use stickslip_solvers::registry::{self, MethodInfo};
-use stickslip_solvers::{integrate_to, run_hybrid, HybridOptions, OdeProblem, Options, Stats, Stepper};
+use stickslip_solvers::{integrate_to, run_hybrid, HybridOptions, OdeProblem, Options, SolverError, Stats, Stepper};
 use stickslip_validation::scd;
 
 fn diffsol_methods() -> Vec<&'static MethodInfo> {
@@ -233,5 +233,34 @@ fn grinder_phase2_dae_through_the_hybrid_driver() {
         println!("  relative to rodas5p: switches {switch_err:.1e}, final x1 v1 x2 v2 {state_err:.1e}");
         assert!(switch_err < 1e-4, "{}: switches {switches:?} vs {ref_switches:?}", m.name);
         assert!(state_err < 1e-4, "{}: final state {y:?} vs {ref_y:?}", m.name);
+    }
+}
+
+/// Grinder phase II (falling law, `dae`) with a tight atol: at the cutting onset t1 =
+/// 0.2 s the work-point balance `0 = r(t) F_st(vrel) - k3 (x3 - x4)` does not depend on
+/// `z` (the ramp `r` is zero there), so diffsol's consistent initialisation meets a
+/// singular Jacobian and the restart keeps the projected `z = 0`, about 1.5e-13 off the
+/// solution just after t1 (`rho(t1) (v2 - vrel)`, `F_st(vrel) = (pi/2) k3 (v2 - vrel)`);
+/// once atol is below that, every step from t1 fails diffsol's error test on `z`.
+/// This is the problem's degeneracy met by an error test that diffsol cannot be told to
+/// leave the algebraic components out of (it has no `IDASetSuppressAlg`): the run must
+/// stop at t1 with a typed error, never a panic or an untyped one. Measured: ESDIRK34 and
+/// TR-BDF2 40 consecutive error-test failures (diffsol's limit), BDF step-size underflow
+/// (it accepts steps of ~1e-17 s, below the resolution of t = 0.2).
+#[test]
+fn grinder_phase2_tight_atol_stops_at_t1_with_a_typed_error() {
+    let settings: Vec<(String, String)> = vec![("phase".into(), "2".into())];
+    for m in diffsol_methods() {
+        let inst = build_model("grinder", &settings).unwrap();
+        let mut s = registry::build(m.name, inst.problem, inst.t0, &inst.y0, Options::new(1e-6, 1e-14)).unwrap();
+        let err = run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default()).unwrap_err();
+        assert_eq!(err.time_reached(), Some(0.2), "{}: {err}", m.name);
+        match (m.name, &err) {
+            ("diffsol-bdf", SolverError::StepSizeUnderflow { h, .. }) => assert!(*h < 1e-16, "{err}"),
+            (_, SolverError::ErrorTestFailures { failures, .. }) => assert!(*failures >= 40, "{err}"),
+            _ => panic!("{}: {err:?}", m.name),
+        }
+        let st = *s.stats();
+        assert_eq!(st.rejected, st.error_test_failures + st.newton_failures, "{}: {st:?}", m.name);
     }
 }

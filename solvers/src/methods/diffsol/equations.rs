@@ -141,6 +141,8 @@ struct Work {
     f0: Vec<f64>,
     f1: Vec<f64>,
     yw: Vec<f64>,
+    /// Error weights of the initial-step heuristic.
+    w: Vec<f64>,
 }
 
 /// The problem as diffsol equations. See the module documentation.
@@ -179,6 +181,7 @@ impl Equations {
                 f0: vec![0.0; n],
                 f1: vec![0.0; n],
                 yw: vec![0.0; n],
+                w: vec![0.0; n],
             }),
             p: V::zeros(0, ctx),
         }
@@ -205,13 +208,51 @@ impl Equations {
         f(p)
     }
 
-    /// `dy = f(t, y)`, counted, with a non-finite result recorded.
+    /// `dy = f(t, y)`, counted, with a non-finite result at a finite state recorded
+    /// (one at a non-finite state comes from diffsol's own iteration, e.g. a solve with a
+    /// nearly singular matrix, and diffsol's error says more about that).
     pub(crate) fn eval_rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.with_problem(|p| p.rhs(t, y, dy));
         self.rhs_evals.set(self.rhs_evals.get() + 1);
-        if dy.iter().any(|v| !v.is_finite()) {
+        if dy.iter().any(|v| !v.is_finite()) && y.iter().all(|v| v.is_finite()) {
             self.nonfinite.set(true);
         }
+    }
+
+    /// Our first-step heuristic ([`crate::initial_step`], Hairer's HINIT) at `(t, y)` for
+    /// a method of order `order`, with diffsol's tolerances: used instead of diffsol's
+    /// own version of the same heuristic, which takes the residuals of the algebraic
+    /// equations for derivatives (at the grinder's cutting onset its proposal is 1e-17
+    /// s); ours leaves algebraic components out. `None` for a general mass matrix, which
+    /// ours does not take. Two counted RHS calls.
+    pub(crate) fn initial_step(
+        &self,
+        t: f64,
+        y: &[f64],
+        atol: &[f64],
+        rtol: f64,
+        order: usize,
+        h_max: f64,
+        span: f64,
+    ) -> Option<f64> {
+        if matches!(*self.mass.borrow(), OwnedMass::Dense(_)) {
+            return None;
+        }
+        let mut work = self.work.borrow_mut();
+        let Work { f0, f1, yw, w, .. } = &mut *work;
+        self.eval_rhs(t, y, f0);
+        for (i, (wi, &yi)) in w.iter_mut().zip(y).enumerate() {
+            *wi = 1.0 / (atol[i.min(atol.len() - 1)] + rtol * yi.abs());
+        }
+        let mut stats = Stats::default();
+        let h = self.with_problem(|p| {
+            crate::initial_step::initial_step(p, t, y, f0, w, order, h_max, span, yw, f1, &mut stats)
+        });
+        self.rhs_evals.set(self.rhs_evals.get() + stats.rhs_evals);
+        if f1.iter().any(|v| !v.is_finite()) {
+            self.nonfinite.set(true);
+        }
+        Some(h)
     }
 
     /// Fills `work.jac` with `∂f/∂y` at `(t, y)`: analytic if the problem has it,
@@ -225,7 +266,7 @@ impl Equations {
             } else {
                 p.rhs(t, y, &mut work.f0);
                 stats.rhs_evals += 1;
-                let Work { jac, f0, f1, yw } = work;
+                let Work { jac, f0, f1, yw, .. } = work;
                 fd::jacobian(p, t, y, f0, jac, yw, f1, &mut stats);
             }
         });

@@ -22,15 +22,22 @@
 //!   interpolating polynomial; ESDIRK34: cubic Hermite; TR-BDF2: its dense-output
 //!   weights);
 //! - `reinit(t, y)` builds a new diffsol solver at `(t, y)` (order one for BDF, a fresh
-//!   Jacobian and LU, diffsol's initial step heuristic or `h0`, algebraic components of a
-//!   DAE made consistent by diffsol, or kept as given where its Newton iteration does not
-//!   converge), on the same diffsol problem;
+//!   Jacobian and LU, our initial step heuristic over the differential components or
+//!   `h0`, algebraic components of a DAE made consistent by diffsol, or kept as given
+//!   where its Newton iteration does not converge), on the same diffsol problem;
 //! - `max_steps` (attempted steps since the last (re)start) is enforced here; `h_max`
 //!   too, by moving diffsol's stop time to `t + h_max` whenever its next step would be
 //!   longer; diffsol's own step limit is switched off. There is no fixed-step mode.
 //!
+//! Tolerances: diffsol runs at exactly the rtol and atol it is given, as its users run it
+//! (its error control is per step, so the global error is not proportional to rtol).
+//!
+//! Failures carry the time reached: diffsol's error-test-failure limit is
+//! [`SolverError::ErrorTestFailures`], its other errors map to our variants, and what has
+//! no counterpart (and a panic caught inside diffsol) is [`SolverError::External`].
+//!
 //! [`Stats`] come from diffsol's `OdeSolverStatistics` where it counts (accepted steps;
-//! rejected = error-test failures + Newton failures; Newton iterations and failures),
+//! error-test failures; Newton iterations and failures; rejected = the two failures),
 //! and from counters in the wrapper where it does not: right-hand-side calls (including
 //! the columns of finite-difference Jacobians), Jacobian evaluations, and LU
 //! factorisations and solves (diffsol's `FaerLU` wrapped in a counting linear solver, so
@@ -64,7 +71,7 @@ use crate::linalg::{DenseMatrix, Lu};
 use crate::options::{Atol, Options};
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
-use crate::stepper::{check_state, Stepper};
+use crate::stepper::{check_state, span_to_stop, Stepper};
 
 /// Which diffsol solver an adapter runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -221,13 +228,13 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
         let (h0, h_max) = (opts.h0, opts.h_max);
         let (lu0, ls0) = lu_counts();
         let built = catch_unwind(AssertUnwindSafe(|| {
-            SolverCell::try_new(dproblem, |owner| build_solver(owner, method, t0, y0, h0, h_max))
+            SolverCell::try_new(dproblem, |owner| build_solver(owner, method, t0, y0, h0, h_max, f64::INFINITY))
         }));
         let (lu1, ls1) = lu_counts();
         let cell = match built {
             Ok(Ok(cell)) => cell,
-            Ok(Err(e)) => return Err(start_error(e, t0)),
-            Err(panic) => return Err(panic_error(&*panic, t0)),
+            Ok(Err(e)) => return Err(start_error(e, method, t0)),
+            Err(panic) => return Err(panic_error(&*panic, method, t0)),
         };
         let problem = cell.borrow_owner().eqn.slot.borrow_mut().take();
         let ctx = FaerContext::default();
@@ -279,7 +286,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
         self.stats.linear_solves += ls1 - ls0;
         self.refresh_stats();
         out.map_err(|panic| {
-            let e = panic_error(&*panic, self.t);
+            let e = panic_error(&*panic, self.method, self.t);
             self.broken = Some(e.clone());
             e
         })
@@ -311,6 +318,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
         self.stats.rejected = self.retired.rejected + cur.rejected;
         self.stats.newton_iters = self.retired.newton_iters + cur.newton_iters;
         self.stats.newton_failures = self.retired.newton_failures + cur.newton_failures;
+        self.stats.error_test_failures = self.retired.error_test_failures + cur.error_test_failures;
     }
 
     /// The current diffsol solver's own counters (it starts from zero at every reinit).
@@ -320,6 +328,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
             Stats {
                 steps: s.number_of_steps,
                 rejected: s.number_of_error_test_failures + s.number_of_nonlinear_solver_fails,
+                error_test_failures: s.number_of_error_test_failures,
                 newton_iters: s.number_of_nonlinear_solver_iterations,
                 newton_failures: s.number_of_nonlinear_solver_fails,
                 ..Stats::default()
@@ -342,30 +351,29 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
             Err(e) => {
                 // diffsol unsets its stop time when it refuses one.
                 self.armed = None;
-                Err(self.step_error(e))
+                let etf = self.current_diffsol_stats().error_test_failures;
+                Err(self.step_error(e, etf))
             }
         }
     }
 
-    /// Our error for a diffsol failure while stepping from `self.t`.
-    fn step_error(&self, e: DiffsolError) -> SolverError {
-        let (t, h) = (self.t, self.h_next);
+    /// Our error for a diffsol failure in a step attempted from `self.t` (diffsol
+    /// leaves its state at the start of a failed step). `etf_before` is diffsol's count
+    /// of error-test failures before the call, so that the failures of this step can be
+    /// told apart (diffsol's BDF reports its cumulative count).
+    fn step_error(&self, e: DiffsolError, etf_before: usize) -> SolverError {
+        let t = self.t;
+        // The last step size tried: BDF keeps it in its state; SDIRK only on success.
+        let h = self.cell.with_dependent(|_, solver| dispatch!(solver, s => s.state().h));
         let nonfinite = self.saw_nonfinite();
         match e {
+            _ if nonfinite => SolverError::NonFinite { t },
             DiffsolError::OdeSolverError(OdeSolverError::StepSizeTooSmall { .. }) => {
                 SolverError::StepSizeUnderflow { t, h }
             }
-            DiffsolError::OdeSolverError(OdeSolverError::TooManyErrorTestFailures { .. }) if nonfinite => {
-                SolverError::NonFinite { t }
-            }
             DiffsolError::OdeSolverError(OdeSolverError::TooManyErrorTestFailures { .. }) => {
-                SolverError::StepSizeUnderflow { t, h }
-            }
-            DiffsolError::OdeSolverError(OdeSolverError::TooManyNonlinearSolverFailures { .. })
-            | DiffsolError::NonLinearSolverError(_)
-                if nonfinite =>
-            {
-                SolverError::NonFinite { t }
+                let failures = self.current_diffsol_stats().error_test_failures - etf_before;
+                SolverError::ErrorTestFailures { t, h, failures }
             }
             DiffsolError::OdeSolverError(OdeSolverError::TooManyNonlinearSolverFailures { .. })
             | DiffsolError::NonLinearSolverError(_) => SolverError::NewtonDivergence { t },
@@ -373,7 +381,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
                 SolverError::TooManySteps { t, max_steps: self.opts.max_steps }
             }
             DiffsolError::LaError(_) => SolverError::SingularMatrix { t },
-            other => SolverError::InvalidProblem(format!("diffsol failed at t = {t:e}: {other}")),
+            other => SolverError::External { t, solver: self.method.name(), message: other.to_string() },
         }
     }
 }
@@ -396,27 +404,27 @@ impl From<DiffsolError> for StartError {
 }
 
 /// Our error for a failure while (re)starting at `t`.
-fn start_error(e: StartError, t: f64) -> SolverError {
+fn start_error(e: StartError, method: DiffsolMethod, t: f64) -> SolverError {
     match e {
         StartError::NonFinite => SolverError::NonFinite { t },
         StartError::SingularMass => {
             SolverError::InvalidProblem("the differential block of the mass matrix is singular".into())
         }
-        StartError::Diffsol(e @ DiffsolError::NonLinearSolverError(_)) => SolverError::InvalidProblem(format!(
-            "diffsol could not make the initial state consistent with the algebraic equations at t = {t:e}: {e}"
-        )),
-        StartError::Diffsol(e) => SolverError::InvalidProblem(format!("diffsol could not start at t = {t:e}: {e}")),
+        StartError::Diffsol(e) => {
+            SolverError::External { t, solver: method.name(), message: format!("could not start: {e}") }
+        }
     }
 }
 
-/// A panic inside diffsol, as an error.
-fn panic_error(panic: &(dyn std::any::Any + Send), t: f64) -> SolverError {
+/// A panic inside diffsol (or inside the problem, called from diffsol) at `t`, as an
+/// error that keeps the time reached.
+fn panic_error(panic: &(dyn std::any::Any + Send), method: DiffsolMethod, t: f64) -> SolverError {
     let msg = panic
         .downcast_ref::<&str>()
         .map(|s| (*s).to_string())
         .or_else(|| panic.downcast_ref::<String>().cloned())
         .unwrap_or_else(|| "unknown panic".into());
-    SolverError::InvalidProblem(format!("diffsol panicked at t = {t:e}: {msg}"))
+    SolverError::External { t, solver: method.name(), message: format!("panicked: {msg}") }
 }
 
 /// A diffsol solver at `(t, y)` on `problem`: `dy` from the right-hand side (through the
@@ -429,6 +437,7 @@ fn build_solver<'a>(
     y: &[f64],
     h0: Option<f64>,
     h_max: f64,
+    span: f64,
 ) -> Result<Solver<'a>, StartError> {
     let eqn = &problem.eqn;
     let n = y.len();
@@ -488,12 +497,12 @@ fn build_solver<'a>(
     match method {
         DiffsolMethod::Bdf => {
             let mut state = BdfState::<V>::new_from_common(common);
-            prepare_state(problem, &mut state, has_algebraic, method, h0, h_max)?;
+            prepare_state(problem, &mut state, has_algebraic, method, h0, h_max, span)?;
             Ok(Solver::Bdf(Box::new(problem.bdf_solver::<CountingLu>(state)?)))
         }
         DiffsolMethod::Esdirk34 | DiffsolMethod::TrBdf2 => {
             let mut state = RkState::<V>::new_from_common(common);
-            prepare_state(problem, &mut state, has_algebraic, method, h0, h_max)?;
+            prepare_state(problem, &mut state, has_algebraic, method, h0, h_max, span)?;
             let solver = if method == DiffsolMethod::Esdirk34 {
                 problem.esdirk34_solver::<CountingLu>(state)?
             } else {
@@ -513,6 +522,7 @@ fn prepare_state<S: OdeSolverState<V>>(
     method: DiffsolMethod,
     h0: Option<f64>,
     h_max: f64,
+    span: f64,
 ) -> Result<(), DiffsolError> {
     if has_algebraic {
         let ic = &problem.ic_options;
@@ -538,7 +548,16 @@ fn prepare_state<S: OdeSolverState<V>>(
             Err(e) => return Err(e),
         }
     }
-    match h0 {
+    let proposal = match h0 {
+        Some(h) => Some(h),
+        None => {
+            let s = state.as_ref();
+            let (t, y) = (s.t, s.y.inner().col_as_slice(0));
+            let atol = problem.atol.inner().col_as_slice(0);
+            problem.eqn.initial_step(t, y, atol, problem.rtol, method.start_order(), h_max, span)
+        }
+    };
+    match proposal {
         Some(h) => *state.as_mut().h = h,
         None => state.set_step_size(1.0, &problem.atol, problem.rtol, &problem.eqn, method.start_order()),
     }
@@ -609,10 +628,8 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
                 return Ok(());
             }
         }
-        let attempts = {
-            let s = self.current_diffsol_stats();
-            s.steps + s.rejected
-        };
+        let before = self.current_diffsol_stats();
+        let attempts = before.steps + before.rejected;
         if attempts >= self.opts.max_steps {
             return Err(SolverError::TooManySteps { t, max_steps: self.opts.max_steps });
         }
@@ -630,7 +647,7 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
         match res {
             Ok(OdeSolverStopReason::TstopReached) => self.armed = None,
             Ok(_) => {}
-            Err(e) => return Err(self.step_error(e)),
+            Err(e) => return Err(self.step_error(e, before.error_test_failures)),
         }
         self.t_prev = t;
         self.sync_state();
@@ -666,7 +683,11 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
         let t = t.max(lo);
         let mut buf = self.interp.borrow_mut();
         let res = self.cell.with_dependent(|_, solver| dispatch!(solver, s => s.interpolate_inplace(t, &mut buf)));
-        res.map_err(|e| SolverError::InvalidProblem(format!("diffsol could not interpolate at t = {t:e}: {e}")))?;
+        res.map_err(|e| SolverError::External {
+            t: self.t,
+            solver: self.method.name(),
+            message: format!("could not interpolate at t = {t:e}: {e}"),
+        })?;
         out.copy_from_slice(buf.inner().col_as_slice(0));
         Ok(())
     }
@@ -677,14 +698,15 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
         *self.cell.borrow_owner().eqn.mass.borrow_mut() = mass;
         let old = self.current_diffsol_stats();
         let (method, h0, h_max) = (self.method, self.opts.h0, self.opts.h_max);
+        let span = span_to_stop(t, self.t_stop);
         let y0 = y.to_vec();
         let res = self.call(|owner, solver| {
-            let new = build_solver(owner, method, t, &y0, h0, h_max)?;
+            let new = build_solver(owner, method, t, &y0, h0, h_max, span)?;
             *solver = new;
             Ok::<(), StartError>(())
         });
         // A panic leaves the old solver in place (and `broken` set): keep it so.
-        res?.map_err(|e| start_error(e, t))?;
+        res?.map_err(|e| start_error(e, method, t))?;
         self.retired.accumulate(&old);
         self.broken = None;
         self.armed = None;
@@ -876,6 +898,84 @@ mod tests {
             let err = integrate_to(&mut s, 2.0).unwrap_err();
             let t = err.time_reached().unwrap_or_else(|| panic!("{}: {err}", m.name()));
             assert!(t <= 0.5 + 1e-12, "{}: {err}", m.name());
+        }
+    }
+
+    /// `y' = -y`, `0 = t (z - 1)`: at t = 0 every z is consistent (the algebraic
+    /// equation does not depend on z there, so the given z = 0 is kept), for t > 0 the
+    /// solution has z = 1.
+    /// Every step from t = 0 therefore carries a correction of 1 in z whatever its size
+    /// (the grinder's cutting onset at t1 in miniature, where the ramp multiplying the
+    /// cutting law starts from zero).
+    struct Degenerate;
+    impl OdeProblem for Degenerate {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = -y[0];
+            dy[1] = t * (y[1] - 1.0);
+        }
+        fn mass(&self) -> MassMatrix<'_> {
+            MassMatrix::Diagonal(&[1.0, 0.0])
+        }
+    }
+
+    /// The degenerate start fails at t = 0 with a typed error and consistent counters.
+    /// Measured: every method's Newton iteration fails more than 10 times (the Jacobian,
+    /// evaluated at t = 0, has a zero row for z) before its error test gets to see the
+    /// jump; diffsol's limit of 40 consecutive error-test failures (`ErrorTestFailures`)
+    /// is met on the grinder at t1, in validation/tests/diffsol.rs.
+    #[test]
+    fn a_degenerate_algebraic_start_fails_typed_at_t0_with_consistent_counters() {
+        for m in METHODS {
+            let mut s = Diffsol::new(Degenerate, m, 0.0, &[1.0, 0.0], Options::new(1e-6, 1e-8)).unwrap();
+            let err = integrate_to(&mut s, 1.0).unwrap_err();
+            let st = *s.stats();
+            match err {
+                SolverError::NewtonDivergence { t } => {
+                    assert_eq!(t, 0.0, "{}: {err}", m.name());
+                    assert!(st.newton_failures > 10, "{}: {st:?}", m.name());
+                }
+                SolverError::ErrorTestFailures { t, failures, .. } => {
+                    assert_eq!(t, 0.0, "{}: {err}", m.name());
+                    assert!(failures >= 40 && st.error_test_failures >= 40, "{}: {st:?}", m.name());
+                }
+                other => panic!("{}: {other:?}", m.name()),
+            }
+            assert_eq!(st.steps, 0, "{}: {st:?}", m.name());
+            assert_eq!(st.rejected, st.error_test_failures + st.newton_failures, "{}: {st:?}", m.name());
+        }
+    }
+
+    /// A right-hand side that panics for t > 0.5 (a bug in a user's problem, met inside
+    /// diffsol's step).
+    struct Panics;
+    impl OdeProblem for Panics {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+            assert!(t <= 0.5, "rhs called past 0.5");
+            dy[0] = -y[0];
+        }
+    }
+
+    #[test]
+    fn a_panic_inside_diffsol_is_an_error_with_the_time_reached() {
+        for m in METHODS {
+            let mut s = Diffsol::new(Panics, m, 0.0, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
+            let err = integrate_to(&mut s, 2.0).unwrap_err();
+            let SolverError::External { t, solver, ref message } = err else { panic!("{}: {err:?}", m.name()) };
+            assert!(t > 0.0 && t <= 0.5 && t == s.t(), "{}: {err}", m.name());
+            assert_eq!(solver, m.name());
+            assert!(message.contains("rhs called past 0.5"), "{}: {err}", m.name());
+            assert_eq!(err.time_reached(), Some(t));
+            // The stepper refuses to go on, with the same error, until it is restarted.
+            assert_eq!(s.step().unwrap_err(), err);
+            s.set_stop_time(Some(0.5));
+            s.reinit(0.0, &[1.0]).unwrap();
+            integrate_to(&mut s, 0.5).unwrap();
         }
     }
 
