@@ -264,3 +264,70 @@ fn grinder_phase2_tight_atol_stops_at_t1_with_a_typed_error() {
         assert_eq!(st.rejected, st.error_test_failures + st.newton_failures, "{}: {st:?}", m.name);
     }
 }
+
+/// Grinder phase II (falling law, `dae`, the CLI's `simulate --model grinder --set
+/// phase=2`) at rtol 1e-12 with the model's default atol (rtol · 1e-3 = 1e-15 in every
+/// component, `ModelInstance::default_atol`), over 0.25 s (the cutting onset t1 = 0.2 s
+/// is where every diffsol method stops on the full run; measured with the CLI, rtol 1e-12:
+/// BDF step-size underflow with h = 9e-18, ESDIRK34 and TR-BDF2 40 error-test failures,
+/// all at t = 0.2; at rtol 1e-10 (atol 1e-13) BDF and ESDIRK34 succeed and TR-BDF2 stops
+/// the same way).
+///
+/// The diagnosis this test checks: the cause is the algebraic `z` in diffsol's error
+/// test. At t1 the work-point balance does not depend on `z` (the cutting ramp is zero),
+/// diffsol's consistent initialisation cannot move it, and the projected `z` is off by
+/// about 1e-13, far above atol 1e-15, in every step from t1. The model declares `z` as
+/// needing no error control (`suppressed_algebraic_components`, IDA's
+/// `IDASetSuppressAlg`); diffsol has no such switch. So: with the default atol the run
+/// stops at exactly t1 with a typed error, and the same run with only `z`'s atol raised
+/// to 1e-8 (every other component still at 1e-15) succeeds past t1 and agrees with rodas5p
+/// at the same tolerances. Measured, largest over the differential components: BDF 7.8e-10
+/// relative (484 times atol + rtol |ref|), ESDIRK34 1.3e-8 (2.4e3), TR-BDF2 2.3e-7 (4.1e4):
+/// diffsol's per-step error control gives a global error that is not proportional to the
+/// tolerance (docs/methods.md, diffsol section), so agreement is asserted relative, at 1e-6
+/// (over 4 times the largest; a wrong stick/slip sequence is off by order one).
+#[test]
+fn grinder_phase2_rtol_1e12_fails_at_t1_because_of_z_in_the_error_test() {
+    let settings: Vec<(String, String)> = vec![("phase".into(), "2".into()), ("t_end".into(), "0.25".into())];
+    let rtol = 1e-12;
+    let inst = build_model("grinder", &settings).unwrap();
+    let n = inst.y0.len();
+    let z = inst.state_names.iter().position(|s| s == "z").expect("phase 2 has z");
+    assert_eq!(inst.problem.suppressed_algebraic_components()[z], true, "z should be declared suppressed");
+    let default = inst.default_atol(rtol);
+    let mut loose_z = vec![rtol * 1e-3; n];
+    assert_eq!(default, stickslip_solvers::Atol::Scalar(rtol * 1e-3), "the model's default atol changed");
+    loose_z[z] = 1e-8;
+    let run = |method: &str, opts: Options| {
+        let inst = build_model("grinder", &settings).unwrap();
+        let mut s = registry::build(method, inst.problem, inst.t0, &inst.y0, opts).unwrap();
+        let r = run_hybrid(&mut s, inst.t_end, &[], &HybridOptions::default());
+        (r.map(|_| ()), s.y().to_vec())
+    };
+    let (ok, reference) = run("rodas5p", Options::new(rtol, 0.0).with_atol_vector(loose_z.clone()));
+    ok.unwrap();
+    for m in diffsol_methods() {
+        let mut opts = Options::new(rtol, 0.0);
+        opts.atol = default.clone();
+        let (res, _) = run(m.name, opts);
+        let err = res.expect_err(m.name);
+        assert_eq!(err.time_reached(), Some(0.2), "{}: {err}", m.name);
+        assert!(
+            matches!(err, SolverError::ErrorTestFailures { .. } | SolverError::StepSizeUnderflow { .. }),
+            "{}: {err:?}",
+            m.name
+        );
+        let (res, y) = run(m.name, Options::new(rtol, 0.0).with_atol_vector(loose_z.clone()));
+        res.unwrap_or_else(|e| panic!("{} with z's atol raised: {e}", m.name));
+        let worst = (0..n)
+            .filter(|&i| i != z)
+            .map(|i| (y[i] - reference[i]).abs() / (loose_z[i] + rtol * reference[i].abs()))
+            .fold(0.0, f64::max);
+        let rel = (0..n)
+            .filter(|&i| i != z)
+            .map(|i| (y[i] - reference[i]).abs() / reference[i].abs().max(1e-12))
+            .fold(0.0, f64::max);
+        println!("{:>16}: {err}; with z's atol 1e-8: {worst:.2e} tolerances, {rel:.2e} relative from rodas5p", m.name);
+        assert!(rel < 1e-6, "{}: {rel:e} relative off rodas5p", m.name);
+    }
+}
