@@ -293,7 +293,7 @@ fn grinder_phase2_rtol_1e12_fails_at_t1_because_of_z_in_the_error_test() {
     let inst = build_model("grinder", &settings).unwrap();
     let n = inst.y0.len();
     let z = inst.state_names.iter().position(|s| s == "z").expect("phase 2 has z");
-    assert_eq!(inst.problem.suppressed_algebraic_components()[z], true, "z should be declared suppressed");
+    assert!(inst.problem.suppressed_algebraic_components()[z], "z should be declared suppressed");
     let default = inst.default_atol(rtol);
     let mut loose_z = vec![rtol * 1e-3; n];
     assert_eq!(default, stickslip_solvers::Atol::Scalar(rtol * 1e-3), "the model's default atol changed");
