@@ -5,7 +5,7 @@ use crate::exit::CliError;
 use crate::output::{fmt_num, out, print_json};
 use serde::Serialize;
 use stickslip_models::{build_model, model_names, model_params, ParamSpec, ParamValue};
-use stickslip_solvers::options::SOLVER_KEYS;
+use stickslip_solvers::options::{DiffsolBackend, SOLVER_KEYS};
 use stickslip_solvers::registry;
 
 #[derive(Debug, Serialize)]
@@ -31,6 +31,9 @@ struct MethodOut {
     dense_order: usize,
     dae: bool,
     summary: &'static str,
+    /// The linear-algebra backend a diffsol adapter uses by default (`diffsol.backend`);
+    /// null for our own methods.
+    backend: Option<&'static str>,
 }
 
 #[derive(Debug, Serialize)]
@@ -56,6 +59,7 @@ fn listing() -> Result<Listing, CliError> {
             dense_order: m.dense_order,
             dae: m.dae,
             summary: m.summary,
+            backend: (m.family == "diffsol").then(|| DiffsolBackend::default().name()),
         })
         .collect();
     let solver_options = SOLVER_KEYS.iter().map(|&(key, doc)| SolverKeyOut { key, doc }).collect();

@@ -56,6 +56,37 @@ pub struct Options {
     pub bdf: BdfOptions,
     /// Options of the explicit Runge–Kutta methods (stiffness detection).
     pub erk: ErkOptions,
+    /// Options of the diffsol adapters (their linear-algebra backend).
+    pub diffsol: DiffsolOptions,
+}
+
+/// Which of diffsol's dense linear-algebra backends the diffsol adapters run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DiffsolBackend {
+    /// `NalgebraMat`, `NalgebraVec`, `NalgebraLU`: diffsol's default, what its README and
+    /// examples use (and 2-3 times faster than faer on our small problems, issue 12).
+    #[default]
+    Nalgebra,
+    /// `FaerMat`, `FaerVec`, `FaerLU` (dense LU with full pivoting).
+    Faer,
+}
+
+impl DiffsolBackend {
+    /// The name used by `diffsol.backend`.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Nalgebra => "nalgebra",
+            Self::Faer => "faer",
+        }
+    }
+}
+
+/// Options of the diffsol adapters (ignored by the other methods).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DiffsolOptions {
+    /// The linear-algebra backend; default nalgebra.
+    pub backend: DiffsolBackend,
 }
 
 impl Default for Options {
@@ -69,6 +100,7 @@ impl Default for Options {
             fixed_step: None,
             bdf: BdfOptions::default(),
             erk: ErkOptions::default(),
+            diffsol: DiffsolOptions::default(),
         }
     }
 }
@@ -162,6 +194,17 @@ impl Options {
             "bdf.max_order" => self.bdf.max_order = count()?,
             "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
             "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
+            "diffsol.backend" => {
+                self.diffsol.backend = match value {
+                    "nalgebra" => DiffsolBackend::Nalgebra,
+                    "faer" => DiffsolBackend::Faer,
+                    _ => {
+                        return Err(SolverError::InvalidOption(format!(
+                            "{key}: '{value}' is not one of nalgebra, faer"
+                        )))
+                    }
+                }
+            }
             _ => {
                 let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
                 return Err(SolverError::InvalidOption(format!(
@@ -301,6 +344,7 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf: leave all algebraic components out of the error test (true) or none (false); default: as the model declares",
     ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
+    ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra or faer; default nalgebra (diffsol's own default)"),
 ];
 
 /// Checks an integration interval: finite, and `t_end` strictly after `t0`.

@@ -4,7 +4,7 @@
 use crate::error::{Result, SolverError};
 use crate::methods::bdf::{Bdf, BDF_INFO};
 #[cfg(feature = "diffsol")]
-use crate::methods::diffsol::{Diffsol, DiffsolMethod};
+use crate::methods::diffsol::{self, DiffsolMethod};
 use crate::methods::erk::{dopri5::DOPRI5, tsit5::TSIT5, Erk, ErkTableau};
 use crate::methods::radau5::{Radau5, RADAU5_INFO};
 use crate::methods::rosenbrock::{rodas4::RODAS4, rodas5p::RODAS5P, ros3p::ROS3P, Rosenbrock, RosenbrockTableau};
@@ -95,11 +95,20 @@ static METHODS: &[Entry] = &[
     erk(&DOPRI5, "Dormand-Prince 5(4), FSAL, non-stiff reference"),
     erk(&TSIT5, "Tsitouras 5(4), FSAL"),
     #[cfg(feature = "diffsol")]
-    diffsol(DiffsolMethod::Bdf, "diffsol's variable-order BDF (adapter over the diffsol crate, faer LU)"),
+    diffsol(
+        DiffsolMethod::Bdf,
+        "diffsol's variable-order BDF (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+    ),
     #[cfg(feature = "diffsol")]
-    diffsol(DiffsolMethod::Esdirk34, "diffsol's ESDIRK34 (adapter over the diffsol crate, faer LU)"),
+    diffsol(
+        DiffsolMethod::Esdirk34,
+        "diffsol's ESDIRK34 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+    ),
     #[cfg(feature = "diffsol")]
-    diffsol(DiffsolMethod::TrBdf2, "diffsol's TR-BDF2 (adapter over the diffsol crate, faer LU)"),
+    diffsol(
+        DiffsolMethod::TrBdf2,
+        "diffsol's TR-BDF2 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+    ),
 ];
 
 /// All registered methods, in listing order.
@@ -154,6 +163,6 @@ pub fn build<P: OdeProblem + 'static>(
         Kind::Radau5 => Box::new(Radau5::new(problem, t0, y0, opts)?),
         Kind::Bdf => Box::new(Bdf::new(problem, t0, y0, opts)?),
         #[cfg(feature = "diffsol")]
-        Kind::Diffsol(method) => Box::new(Diffsol::new(problem, method, t0, y0, opts)?),
+        Kind::Diffsol(method) => diffsol::build(problem, method, t0, y0, opts)?,
     })
 }

@@ -1,6 +1,6 @@
-//! Our [`OdeProblem`] seen as diffsol equations (`diffsol::OdeEquations`), on diffsol's
-//! faer backend (`FaerMat<f64>`, `FaerVec<f64>`), plus a counting wrapper around diffsol's
-//! dense LU.
+//! Our [`OdeProblem`] seen as diffsol equations (`diffsol::OdeEquations`), on either of
+//! diffsol's dense backends ([`Backend`]: nalgebra or faer), plus a counting wrapper around
+//! the backend's dense LU.
 //!
 //! The equations do not own the problem. The stepper owns it and lends it to the
 //! equations (through [`Equations::slot`]) for the duration of every call into diffsol,
@@ -16,19 +16,16 @@ use std::any::Any;
 use std::cell::{Cell, RefCell};
 
 use diffsol::{
-    ConstantOp, FaerContext, FaerLU, FaerMat, FaerVec, LaLinearOp, LinearOp, Matrix, NonLinearOp, NonLinearOpJacobian,
-    OdeEquations, OdeEquationsRef, Op, UnitCallable, Vector, VectorCommon,
+    ConstantOp, LaLinearOp, LinearOp, NonLinearOp, NonLinearOpJacobian, OdeEquations, OdeEquationsRef, Op,
+    UnitCallable, Vector,
 };
+
+use super::backend::Backend;
 
 use crate::fd;
 use crate::linalg::DenseMatrix;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
-
-/// Dense matrix type of the adapters (diffsol's faer backend).
-pub(crate) type M = FaerMat<f64>;
-/// Vector type of the adapters.
-pub(crate) type V = FaerVec<f64>;
 
 /// An [`OdeProblem`] that can be recovered as its concrete type.
 pub(crate) trait ErasedProblem: OdeProblem + Any {
@@ -145,10 +142,10 @@ struct Work {
     w: Vec<f64>,
 }
 
-/// The problem as diffsol equations. See the module documentation.
-pub(crate) struct Equations {
+/// The problem as diffsol equations on backend `B`. See the module documentation.
+pub struct Equations<B: Backend> {
     n: usize,
-    ctx: FaerContext,
+    ctx: B::C,
     /// The problem while diffsol runs (`None` otherwise: then the stepper holds it).
     pub(crate) slot: RefCell<Option<BoxedProblem>>,
     /// The mass matrix, refreshed from the problem at every (re)initialisation.
@@ -160,16 +157,16 @@ pub(crate) struct Equations {
     /// Set when the right-hand side returned a non-finite value; cleared by the stepper.
     pub(crate) nonfinite: Cell<bool>,
     work: RefCell<Work>,
-    p: V,
+    p: B::V,
 }
 
-impl Equations {
+impl<B: Backend> Equations<B> {
     pub(crate) fn new(problem: BoxedProblem, mass: OwnedMass, y0: &[f64]) -> Self {
         let n = problem.dim();
-        let ctx = FaerContext::default();
+        let ctx = B::C::default();
         Self {
             n,
-            ctx,
+            ctx: ctx.clone(),
             slot: RefCell::new(Some(problem)),
             mass: RefCell::new(mass),
             y0: RefCell::new(y0.to_vec()),
@@ -183,7 +180,7 @@ impl Equations {
                 yw: vec![0.0; n],
                 w: vec![0.0; n],
             }),
-            p: V::zeros(0, ctx),
+            p: B::V::zeros(0, ctx),
         }
     }
 
@@ -307,23 +304,14 @@ impl Equations {
     }
 }
 
-/// The slice of a vector with one batch lane.
-fn sl(v: &V) -> &[f64] {
-    v.inner().col_as_slice(0)
-}
-
-fn sl_mut(v: &mut V) -> &mut [f64] {
-    v.inner_mut().col_as_slice_mut(0)
-}
-
 macro_rules! op_for {
-    ($t:ty) => {
-        impl Op for $t {
+    ($t:ident) => {
+        impl<B: Backend> Op for $t<'_, B> {
             type T = f64;
-            type V = V;
-            type M = M;
-            type C = FaerContext;
-            fn context(&self) -> &FaerContext {
+            type V = B::V;
+            type M = B::M;
+            type C = B::C;
+            fn context(&self) -> &B::C {
                 &self.0.ctx
             }
             fn nstates(&self) -> usize {
@@ -340,48 +328,46 @@ macro_rules! op_for {
 }
 
 /// The right-hand side `f(t, y)` with its Jacobian.
-pub(crate) struct Rhs<'a>(&'a Equations);
+pub struct Rhs<'a, B: Backend>(&'a Equations<B>);
 /// The mass matrix as a linear operator.
-pub(crate) struct Mass<'a>(&'a Equations);
+pub struct Mass<'a, B: Backend>(&'a Equations<B>);
 /// The initial state.
-pub(crate) struct Init<'a>(&'a Equations);
+pub struct Init<'a, B: Backend>(&'a Equations<B>);
 
-op_for!(Rhs<'_>);
-op_for!(Mass<'_>);
-op_for!(Init<'_>);
+op_for!(Rhs);
+op_for!(Mass);
+op_for!(Init);
 
-impl NonLinearOp for Rhs<'_> {
-    fn call_inplace(&self, x: &V, t: f64, y: &mut V) {
-        self.0.eval_rhs(t, sl(x), sl_mut(y));
+impl<B: Backend> NonLinearOp for Rhs<'_, B> {
+    fn call_inplace(&self, x: &B::V, t: f64, y: &mut B::V) {
+        self.0.eval_rhs(t, B::slice(x), B::slice_mut(y));
     }
 }
 
-impl NonLinearOpJacobian for Rhs<'_> {
-    fn jac_mul_inplace(&self, x: &V, t: f64, v: &V, y: &mut V) {
-        self.0.jac_mul(t, sl(x), sl(v), sl_mut(y));
+impl<B: Backend> NonLinearOpJacobian for Rhs<'_, B> {
+    fn jac_mul_inplace(&self, x: &B::V, t: f64, v: &B::V, y: &mut B::V) {
+        self.0.jac_mul(t, B::slice(x), B::slice(v), B::slice_mut(y));
     }
 
-    fn jacobian_inplace(&self, x: &V, t: f64, y: &mut M) {
+    fn jacobian_inplace(&self, x: &B::V, t: f64, y: &mut B::M) {
         let mut work = self.0.work.borrow_mut();
-        self.0.eval_jacobian(t, sl(x), &mut work);
-        let dst = y.inner_mut();
+        self.0.eval_jacobian(t, B::slice(x), &mut work);
         for j in 0..self.0.n {
-            dst.col_as_slice_mut(j).copy_from_slice(work.jac.col(j));
+            B::column_mut(y, j).copy_from_slice(work.jac.col(j));
         }
     }
 }
 
-impl LinearOp for Mass<'_> {
-    fn gemv_inplace(&self, x: &V, _t: f64, beta: f64, y: &mut V) {
-        self.0.mass.borrow().gemv(sl(x), beta, sl_mut(y));
+impl<B: Backend> LinearOp for Mass<'_, B> {
+    fn gemv_inplace(&self, x: &B::V, _t: f64, beta: f64, y: &mut B::V) {
+        self.0.mass.borrow().gemv(B::slice(x), beta, B::slice_mut(y));
     }
 
-    fn matrix_inplace(&self, _t: f64, y: &mut M) {
+    fn matrix_inplace(&self, _t: f64, y: &mut B::M) {
         let mass = self.0.mass.borrow();
         let n = self.0.n;
-        let dst = y.inner_mut();
         for j in 0..n {
-            let col = dst.col_as_slice_mut(j);
+            let col = B::column_mut(y, j);
             match &*mass {
                 OwnedMass::Identity => {
                     col.fill(0.0);
@@ -397,18 +383,18 @@ impl LinearOp for Mass<'_> {
     }
 }
 
-impl ConstantOp for Init<'_> {
-    fn call_inplace(&self, _t: f64, y: &mut V) {
-        sl_mut(y).copy_from_slice(&self.0.y0.borrow());
+impl<B: Backend> ConstantOp for Init<'_, B> {
+    fn call_inplace(&self, _t: f64, y: &mut B::V) {
+        B::slice_mut(y).copy_from_slice(&self.0.y0.borrow());
     }
 }
 
-impl Op for Equations {
+impl<B: Backend> Op for Equations<B> {
     type T = f64;
-    type V = V;
-    type M = M;
-    type C = FaerContext;
-    fn context(&self) -> &FaerContext {
+    type V = B::V;
+    type M = B::M;
+    type C = B::C;
+    fn context(&self) -> &B::C {
         &self.ctx
     }
     fn nstates(&self) -> usize {
@@ -422,21 +408,21 @@ impl Op for Equations {
     }
 }
 
-impl<'a> OdeEquationsRef<'a> for Equations {
-    type Mass = Mass<'a>;
-    type Rhs = Rhs<'a>;
-    type Root = UnitCallable<M>;
-    type Init = Init<'a>;
-    type Out = UnitCallable<M>;
-    type Reset = UnitCallable<M>;
+impl<'a, B: Backend> OdeEquationsRef<'a> for Equations<B> {
+    type Mass = Mass<'a, B>;
+    type Rhs = Rhs<'a, B>;
+    type Root = UnitCallable<B::M>;
+    type Init = Init<'a, B>;
+    type Out = UnitCallable<B::M>;
+    type Reset = UnitCallable<B::M>;
 }
 
-impl OdeEquations for Equations {
-    fn rhs(&self) -> Rhs<'_> {
+impl<B: Backend> OdeEquations for Equations<B> {
+    fn rhs(&self) -> Rhs<'_, B> {
         Rhs(self)
     }
 
-    fn mass(&self) -> Option<Mass<'_>> {
+    fn mass(&self) -> Option<Mass<'_, B>> {
         if self.mass.borrow().is_identity() {
             None
         } else {
@@ -444,16 +430,16 @@ impl OdeEquations for Equations {
         }
     }
 
-    fn init(&self) -> Init<'_> {
+    fn init(&self) -> Init<'_, B> {
         Init(self)
     }
 
-    fn set_params(&mut self, p: &V) {
+    fn set_params(&mut self, p: &B::V) {
         debug_assert_eq!(p.len(), 0, "the adapted problems have no diffsol parameters");
         self.p = p.clone();
     }
 
-    fn get_params(&self, p: &mut V) {
+    fn get_params(&self, p: &mut B::V) {
         p.copy_from(&self.p);
     }
 }
@@ -472,26 +458,32 @@ pub(crate) fn lu_counts() -> (usize, usize) {
     (LU_FACTORS.with(Cell::get), LU_SOLVES.with(Cell::get))
 }
 
-/// diffsol's dense faer LU (`FaerLU`, full pivoting), counting factorisations and solves.
-#[derive(Default)]
-pub(crate) struct CountingLu(FaerLU<f64>);
+/// The backend's dense LU (`NalgebraLU`, partial pivoting, or `FaerLU`, full pivoting),
+/// counting factorisations and solves.
+pub struct CountingLu<B: Backend>(B::Lu);
 
-impl diffsol_la::LinearSolver<M> for CountingLu {
-    fn set_linearisation<C: LaLinearOp<V = V, T = f64, M = M, C = FaerContext>>(&mut self, op: &C) {
+impl<B: Backend> Default for CountingLu<B> {
+    fn default() -> Self {
+        Self(B::Lu::default())
+    }
+}
+
+impl<B: Backend> diffsol_la::LinearSolver<B::M> for CountingLu<B> {
+    fn set_linearisation<C: LaLinearOp<V = B::V, T = f64, M = B::M, C = B::C>>(&mut self, op: &C) {
         LU_FACTORS.with(|c| c.set(c.get() + 1));
         self.0.set_linearisation(op);
     }
 
-    fn set_sparsity<C: LaLinearOp<V = V, T = f64, M = M, C = FaerContext>>(&mut self, op: &C) {
+    fn set_sparsity<C: LaLinearOp<V = B::V, T = f64, M = B::M, C = B::C>>(&mut self, op: &C) {
         self.0.set_sparsity(op);
     }
 
-    fn solve_in_place(&self, b: &mut V) -> Result<(), diffsol::LaError> {
+    fn solve_in_place(&self, b: &mut B::V) -> Result<(), diffsol::LaError> {
         LU_SOLVES.with(|c| c.set(c.get() + 1));
         self.0.solve_in_place(b)
     }
 
-    fn solve_transpose_in_place(&self, b: &mut V) -> Result<(), diffsol::LaError> {
+    fn solve_transpose_in_place(&self, b: &mut B::V) -> Result<(), diffsol::LaError> {
         LU_SOLVES.with(|c| c.set(c.get() + 1));
         self.0.solve_transpose_in_place(b)
     }
@@ -500,7 +492,8 @@ impl diffsol_la::LinearSolver<M> for CountingLu {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use diffsol::MatrixCommon;
+    use crate::methods::diffsol::backend::{Faer, Nalgebra};
+    use diffsol::{DenseMatrix as _, Matrix as _};
 
     /// f(y) = (y0 y1, -y1^2): J = [[y1, y0], [0, -2 y1]]. No analytic Jacobian, so the
     /// adapter's finite differences are exercised.
@@ -517,23 +510,29 @@ mod tests {
 
     #[test]
     fn rhs_jacobian_and_products_are_counted_and_correct() {
-        let eqn = Equations::new(Box::new(Quad), OwnedMass::Identity, &[1.0, 2.0]);
-        let ctx = FaerContext::default();
-        let x = V::from_vec(vec![1.5, -0.5], ctx);
-        let mut y = V::zeros(2, ctx);
+        rhs_jacobian_and_products::<Nalgebra>();
+        rhs_jacobian_and_products::<Faer>();
+    }
+
+    fn rhs_jacobian_and_products<B: Backend>() {
+        let sl = B::slice;
+        let eqn = Equations::<B>::new(Box::new(Quad), OwnedMass::Identity, &[1.0, 2.0]);
+        let ctx = B::C::default();
+        let x = B::V::from_vec(vec![1.5, -0.5], ctx.clone());
+        let mut y = B::V::zeros(2, ctx.clone());
         eqn.rhs().call_inplace(&x, 0.0, &mut y);
         assert_eq!(sl(&y), &[-0.75, -0.25]);
-        let mut jac = M::zeros(2, 2, ctx);
+        let mut jac = B::M::zeros(2, 2, ctx.clone());
         eqn.rhs().jacobian_inplace(&x, 0.0, &mut jac);
         let exact = [[-0.5, 1.5], [0.0, 1.0]];
         for i in 0..2 {
             for j in 0..2 {
-                assert!((jac.inner()[(i, j)] - exact[i][j]).abs() < 1e-6, "({i},{j})");
+                assert!((jac.get_index(i, j) - exact[i][j]).abs() < 1e-6, "({i},{j})");
             }
         }
         // 1 + (1 for f0 + 2 columns) RHS calls, one Jacobian.
         assert_eq!((eqn.rhs_evals(), eqn.jac_evals()), (4, 1));
-        let v = V::from_vec(vec![1.0, 1.0], ctx);
+        let v = B::V::from_vec(vec![1.0, 1.0], ctx);
         eqn.rhs().jac_mul_inplace(&x, 0.0, &v, &mut y);
         assert!((sl(&y)[0] - 1.0).abs() < 1e-6 && (sl(&y)[1] - 1.0).abs() < 1e-6, "{:?}", sl(&y));
         assert_eq!(eqn.rhs_evals(), 6);
@@ -542,14 +541,22 @@ mod tests {
 
     #[test]
     fn mass_matrix_is_copied_and_checked() {
+        mass_matrix::<Nalgebra>();
+        mass_matrix::<Faer>();
+    }
+
+    fn mass_matrix<B: Backend>() {
         let d = [1.0, 0.0];
         let m = OwnedMass::from_problem(MassMatrix::Diagonal(&d), 2).unwrap();
         assert!(m.is_algebraic(1) && !m.is_algebraic(0));
-        let eqn = Equations::new(Box::new(Quad), m, &[1.0, 2.0]);
-        let ctx = FaerContext::default();
-        let mut out = V::from_vec(vec![1.0, 1.0], ctx);
-        eqn.mass().unwrap().gemv_inplace(&V::from_vec(vec![3.0, 4.0], ctx), 0.0, 2.0, &mut out);
-        assert_eq!(sl(&out), &[5.0, 2.0]);
+        let eqn = Equations::<B>::new(Box::new(Quad), m, &[1.0, 2.0]);
+        let ctx = B::C::default();
+        let mut out = B::V::from_vec(vec![1.0, 1.0], ctx.clone());
+        eqn.mass().unwrap().gemv_inplace(&B::V::from_vec(vec![3.0, 4.0], ctx), 0.0, 2.0, &mut out);
+        assert_eq!(B::slice(&out), &[5.0, 2.0]);
+        let mut full = B::M::zeros(2, 2, B::C::default());
+        eqn.mass().unwrap().matrix_inplace(0.0, &mut full);
+        assert_eq!([full.get_index(0, 0), full.get_index(1, 1), full.get_index(0, 1)], [1.0, 0.0, 0.0]);
         // A general matrix whose zero-diagonal row is coupled is not semi-explicit.
         let dense = DenseMatrix::from_rows(&[&[1.0, 1.0], &[1.0, 0.0]]);
         assert!(OwnedMass::from_problem(MassMatrix::Dense(&dense), 2).is_err());

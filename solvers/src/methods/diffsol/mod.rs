@@ -8,8 +8,11 @@
 //! | `diffsol-esdirk34` | `Sdirk` with `Tableau::esdirk34` (Jørgensen et al. 2018), order 3 |
 //! | `diffsol-trbdf2` | `Sdirk` with `Tableau::tr_bdf2`, order 2 |
 //!
-//! All three run on diffsol's faer backend (`FaerMat<f64>`, `FaerVec<f64>`, `FaerLU`:
-//! dense LU with full pivoting). The problem is wrapped as diffsol equations in
+//! Each runs on either of diffsol's dense backends ([`Backend`]): [`Nalgebra`]
+//! (`NalgebraMat<f64>`, `NalgebraLU`: diffsol's default, what its README and examples use,
+//! and the default here) or [`Faer`] (`FaerMat<f64>`, `FaerLU`: dense LU with full
+//! pivoting), chosen with the solver option `diffsol.backend` ([`build`]). The adapter is
+//! written once, generic over the backend. The problem is wrapped as diffsol equations in
 //! `equations`: its right-hand side, its Jacobian (analytic, or our finite differences
 //! when it has none) and its mass matrix (identity, diagonal or a semi-explicit general
 //! matrix; a singular one makes an index-1 DAE, which diffsol's BDF and SDIRK solvers
@@ -53,6 +56,9 @@
 //! into diffsol. `problem_mut` can therefore hand out the problem between steps without
 //! disturbing diffsol's state.
 
+pub mod backend;
+#[macro_use]
+mod cell;
 pub(crate) mod equations;
 
 use std::cell::RefCell;
@@ -61,14 +67,17 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use diffsol::error::{DiffsolError, OdeSolverError};
 use diffsol::{
-    BacktrackingLineSearch, Bdf, BdfState, FaerContext, NewtonNonlinearSolver, NoLineSearch, OdeBuilder,
-    OdeSolverMethod, OdeSolverProblem, OdeSolverState, OdeSolverStopReason, RkState, Sdirk, Vector, VectorCommon,
+    BacktrackingLineSearch, BdfState, NewtonNonlinearSolver, NoLineSearch, OdeBuilder, OdeSolverMethod, OdeSolverState,
+    OdeSolverStopReason, RkState, Vector, VectorRef,
 };
+use diffsol_la::MatrixRef;
 
-use self::equations::{lu_counts, BoxedProblem, CountingLu, Equations, OwnedMass, M, V};
+pub use self::backend::{Backend, Faer, Nalgebra};
+use self::cell::{Problem, Solver, SolverCell};
+use self::equations::{lu_counts, BoxedProblem, CountingLu, Equations, OwnedMass};
 use crate::error::{Result, SolverError};
 use crate::linalg::{DenseMatrix, Lu};
-use crate::options::{Atol, Options};
+use crate::options::{Atol, DiffsolBackend, Options};
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
 use crate::stepper::{check_state, span_to_stop, Stepper};
@@ -125,37 +134,29 @@ impl DiffsolMethod {
     }
 }
 
-type Problem = OdeSolverProblem<Equations>;
-
-/// A diffsol solver borrowing diffsol's problem.
-enum Solver<'a> {
-    Bdf(Box<Bdf<'a, Equations, CountingLu>>),
-    Sdirk(Box<Sdirk<'a, Equations, CountingLu>>),
-}
-
-macro_rules! dispatch {
-    ($s:expr, $x:ident => $e:expr) => {
-        match $s {
-            Solver::Bdf($x) => $e,
-            Solver::Sdirk($x) => $e,
-        }
-    };
-}
-
-self_cell::self_cell!(
-    /// diffsol's problem and the solver that borrows it.
-    struct SolverCell {
-        owner: Problem,
-
-        #[not_covariant]
-        dependent: Solver,
-    }
-);
-
-/// A diffsol solver run through the [`Stepper`] trait. See the module documentation.
-pub struct Diffsol<P> {
+/// A diffsol stepper for `problem` at `(t0, y0)` on the backend `opts.diffsol.backend`
+/// (the solver option `diffsol.backend`; default nalgebra), as the registry builds it.
+///
+/// # Errors
+/// As [`Diffsol::new`].
+pub fn build<P: OdeProblem + 'static>(
+    problem: P,
     method: DiffsolMethod,
-    cell: SolverCell,
+    t0: f64,
+    y0: &[f64],
+    opts: Options,
+) -> Result<Box<dyn Stepper<Problem = P>>> {
+    Ok(match opts.diffsol.backend {
+        DiffsolBackend::Nalgebra => Box::new(Diffsol::<P, Nalgebra>::new(problem, method, t0, y0, opts)?),
+        DiffsolBackend::Faer => Box::new(Diffsol::<P, Faer>::new(problem, method, t0, y0, opts)?),
+    })
+}
+
+/// A diffsol solver run through the [`Stepper`] trait on backend `B`. See the module
+/// documentation.
+pub struct Diffsol<P, B: Backend = Nalgebra> {
+    method: DiffsolMethod,
+    cell: B::Cell,
     /// Our problem, except while it is lent to diffsol (inside [`Diffsol::call`]).
     problem: Option<BoxedProblem>,
     opts: Options,
@@ -172,16 +173,17 @@ pub struct Diffsol<P> {
     /// Counters of diffsol solvers replaced by `reinit`.
     retired: Stats,
     stats: Stats,
-    interp: RefCell<V>,
+    interp: RefCell<B::V>,
     /// Set when diffsol panicked; the stepper then refuses to step until `reinit`.
     broken: Option<SolverError>,
     _problem: PhantomData<fn() -> P>,
 }
 
-impl<P> std::fmt::Debug for Diffsol<P> {
+impl<P, B: Backend> std::fmt::Debug for Diffsol<P, B> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Diffsol")
             .field("method", &self.method.name())
+            .field("backend", &B::KIND.name())
             .field("t", &self.t)
             .field("h_next", &self.h_next)
             .field("stats", &self.stats)
@@ -189,8 +191,13 @@ impl<P> std::fmt::Debug for Diffsol<P> {
     }
 }
 
-impl<P: OdeProblem + 'static> Diffsol<P> {
-    /// A diffsol stepper for `problem` at `(t0, y0)`.
+impl<P: OdeProblem + 'static, B: Backend> Diffsol<P, B>
+where
+    for<'b> &'b B::V: VectorRef<B::V>,
+    for<'b> &'b B::M: MatrixRef<B::M>,
+{
+    /// A diffsol stepper for `problem` at `(t0, y0)` on backend `B` (whatever
+    /// `opts.diffsol.backend` says; [`build`] follows it).
     ///
     /// # Errors
     /// Invalid options (including a fixed step, which diffsol cannot take), a state of the
@@ -207,13 +214,13 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
         }
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
-        let eqn = Equations::new(Box::new(problem), mass, y0);
+        let eqn = Equations::<B>::new(Box::new(problem), mass, y0);
         // diffsol divides by atol + rtol |y|: keep the weights positive where atol = 0.
         let atol: Vec<f64> = match &opts.atol {
             Atol::Scalar(a) => vec![a.max(f64::MIN_POSITIVE)],
             Atol::Vector(v) => v.iter().map(|a| a.max(f64::MIN_POSITIVE)).collect(),
         };
-        let mut dproblem = OdeBuilder::<M>::new()
+        let mut dproblem = OdeBuilder::<B::M>::new()
             .t0(t0)
             .h0(opts.h0.unwrap_or(1.0))
             .rtol(opts.rtol)
@@ -228,7 +235,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
         let (h0, h_max) = (opts.h0, opts.h_max);
         let (lu0, ls0) = lu_counts();
         let built = catch_unwind(AssertUnwindSafe(|| {
-            SolverCell::try_new(dproblem, |owner| build_solver(owner, method, t0, y0, h0, h_max, f64::INFINITY))
+            B::Cell::try_new(dproblem, |owner| build_solver(owner, method, t0, y0, h0, h_max, f64::INFINITY))
         }));
         let (lu1, ls1) = lu_counts();
         let cell = match built {
@@ -236,8 +243,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
             Ok(Err(e)) => return Err(start_error(e, method, t0)),
             Err(panic) => return Err(panic_error(&*panic, method, t0)),
         };
-        let problem = cell.borrow_owner().eqn.slot.borrow_mut().take();
-        let ctx = FaerContext::default();
+        let problem = cell.owner().eqn.slot.borrow_mut().take();
         let mut me = Self {
             method,
             cell,
@@ -253,7 +259,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
             dense: false,
             retired: Stats::default(),
             stats: Stats { lu_decomps: lu1 - lu0, linear_solves: ls1 - ls0, ..Stats::default() },
-            interp: RefCell::new(V::zeros(n, ctx)),
+            interp: RefCell::new(B::V::zeros(n, B::C::default())),
             broken: None,
             _problem: PhantomData,
         };
@@ -271,10 +277,10 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
     /// Runs `f` on diffsol's problem and solver with our problem lent to the equations,
     /// counting LU work and turning a panic inside diffsol into an error (the stepper is
     /// then unusable until `reinit`).
-    fn call<R>(&mut self, f: impl for<'q> FnOnce(&'q Problem, &mut Solver<'q>) -> R) -> Result<R> {
+    fn call<R>(&mut self, f: impl for<'q> FnOnce(&'q Problem<B>, &mut Solver<'q, B>) -> R) -> Result<R> {
         let problem = &mut self.problem;
         let (lu0, ls0) = lu_counts();
-        let out = self.cell.with_dependent_mut(|owner, solver| {
+        let out = self.cell.with_mut(|owner, solver| {
             *owner.eqn.slot.borrow_mut() = problem.take();
             owner.eqn.nonfinite.set(false);
             let r = catch_unwind(AssertUnwindSafe(|| f(owner, solver)));
@@ -294,14 +300,14 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
 
     /// Whether the right-hand side returned a non-finite value during the last call.
     fn saw_nonfinite(&self) -> bool {
-        self.cell.borrow_owner().eqn.nonfinite.get()
+        self.cell.owner().eqn.nonfinite.get()
     }
 
     /// Copies diffsol's current time, state and next step size.
     fn sync_state(&mut self) {
-        let (t, h) = self.cell.with_dependent(|_, solver| {
+        let (t, h) = self.cell.with(|_, solver| {
             let state = dispatch!(solver, s => s.state());
-            self.y.copy_from_slice(state.y.inner().col_as_slice(0));
+            self.y.copy_from_slice(B::slice(state.y));
             (state.t, state.h)
         });
         self.t = t;
@@ -310,7 +316,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
 
     /// Our counters from diffsol's statistics and the equations' counters.
     fn refresh_stats(&mut self) {
-        let owner = self.cell.borrow_owner();
+        let owner = self.cell.owner();
         self.stats.rhs_evals = owner.eqn.rhs_evals();
         self.stats.jac_evals = owner.eqn.jac_evals();
         let cur = self.current_diffsol_stats();
@@ -323,7 +329,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
 
     /// The current diffsol solver's own counters (it starts from zero at every reinit).
     fn current_diffsol_stats(&self) -> Stats {
-        self.cell.with_dependent(|_, solver| {
+        self.cell.with(|_, solver| {
             let s = dispatch!(solver, s => s.get_statistics());
             Stats {
                 steps: s.number_of_steps,
@@ -364,7 +370,7 @@ impl<P: OdeProblem + 'static> Diffsol<P> {
     fn step_error(&self, e: DiffsolError, etf_before: usize) -> SolverError {
         let t = self.t;
         // The last step size tried: BDF keeps it in its state; SDIRK only on success.
-        let h = self.cell.with_dependent(|_, solver| dispatch!(solver, s => s.state().h));
+        let h = self.cell.with(|_, solver| dispatch!(solver, s => s.state().h));
         let nonfinite = self.saw_nonfinite();
         match e {
             _ if nonfinite => SolverError::NonFinite { t },
@@ -430,18 +436,22 @@ fn panic_error(panic: &(dyn std::any::Any + Send), method: DiffsolMethod, t: f64
 /// A diffsol solver at `(t, y)` on `problem`: `dy` from the right-hand side (through the
 /// mass matrix), algebraic components made consistent by diffsol (Newton with line
 /// search), the first step from `h0` or diffsol's heuristic, capped at `h_max`.
-fn build_solver<'a>(
-    problem: &'a Problem,
+fn build_solver<'a, B: Backend>(
+    problem: &'a Problem<B>,
     method: DiffsolMethod,
     t: f64,
     y: &[f64],
     h0: Option<f64>,
     h_max: f64,
     span: f64,
-) -> Result<Solver<'a>, StartError> {
+) -> Result<Solver<'a, B>, StartError>
+where
+    for<'b> &'b B::V: VectorRef<B::V>,
+    for<'b> &'b B::M: MatrixRef<B::M>,
+{
     let eqn = &problem.eqn;
     let n = y.len();
-    let ctx = FaerContext::default();
+    let ctx = B::C::default();
     eqn.y0.borrow_mut().copy_from_slice(y);
     let mut f = vec![0.0; n];
     eqn.eval_rhs(t, y, &mut f);
@@ -481,10 +491,10 @@ fn build_solver<'a>(
         }
         algebraic.iter().any(|&a| a)
     };
-    let empty = || V::zeros(0, ctx);
+    let empty = || B::V::zeros(0, ctx.clone());
     let common = diffsol::ode_solver::state::StateCommon {
-        y: V::from_slice(y, ctx),
-        dy: V::from_vec(f, ctx),
+        y: B::V::from_slice(y, ctx.clone()),
+        dy: B::V::from_vec(f, ctx.clone()),
         g: empty(),
         dg: empty(),
         s: empty(),
@@ -496,17 +506,17 @@ fn build_solver<'a>(
     };
     match method {
         DiffsolMethod::Bdf => {
-            let mut state = BdfState::<V>::new_from_common(common);
+            let mut state = BdfState::<B::V>::new_from_common(common);
             prepare_state(problem, &mut state, has_algebraic, method, h0, h_max, span)?;
-            Ok(Solver::Bdf(Box::new(problem.bdf_solver::<CountingLu>(state)?)))
+            Ok(Solver::Bdf(Box::new(problem.bdf_solver::<CountingLu<B>>(state)?)))
         }
         DiffsolMethod::Esdirk34 | DiffsolMethod::TrBdf2 => {
-            let mut state = RkState::<V>::new_from_common(common);
+            let mut state = RkState::<B::V>::new_from_common(common);
             prepare_state(problem, &mut state, has_algebraic, method, h0, h_max, span)?;
             let solver = if method == DiffsolMethod::Esdirk34 {
-                problem.esdirk34_solver::<CountingLu>(state)?
+                problem.esdirk34_solver::<CountingLu<B>>(state)?
             } else {
-                problem.tr_bdf2_solver::<CountingLu>(state)?
+                problem.tr_bdf2_solver::<CountingLu<B>>(state)?
             };
             Ok(Solver::Sdirk(Box::new(solver)))
         }
@@ -515,8 +525,8 @@ fn build_solver<'a>(
 
 /// Consistent algebraic components (as diffsol's `new_and_consistent` does) and the
 /// first step size.
-fn prepare_state<S: OdeSolverState<V>>(
-    problem: &Problem,
+fn prepare_state<B: Backend, S: OdeSolverState<B::V>>(
+    problem: &Problem<B>,
     state: &mut S,
     has_algebraic: bool,
     method: DiffsolMethod,
@@ -531,10 +541,10 @@ fn prepare_state<S: OdeSolverState<V>>(
             ls.c = ic.armijo_constant;
             ls.max_iter = ic.max_linesearch_iterations;
             ls.tau = ic.step_reduction_factor;
-            let mut newton = NewtonNonlinearSolver::new(CountingLu::default(), ls);
+            let mut newton = NewtonNonlinearSolver::new(CountingLu::<B>::default(), ls);
             state.as_mut().set_consistent(problem, &mut newton)
         } else {
-            let mut newton = NewtonNonlinearSolver::new(CountingLu::default(), NoLineSearch);
+            let mut newton = NewtonNonlinearSolver::new(CountingLu::<B>::default(), NoLineSearch);
             state.as_mut().set_consistent(problem, &mut newton)
         };
         match consistent {
@@ -543,8 +553,11 @@ fn prepare_state<S: OdeSolverState<V>>(
             // grinder's cutting law has an infinite slope at zero relative speed) although
             // the state handed in is consistent (the hybrid driver projects it onto the new
             // mode). It leaves the state untouched then: start from it, as our own methods
-            // do (algebraic components of `dy` zero, differential ones `M⁻¹ f`).
-            Err(DiffsolError::NonLinearSolverError(_)) => {}
+            // do (algebraic components of `dy` zero, differential ones `M⁻¹ f`). The same
+            // for a singular Newton matrix there (the algebraic equations not depending on
+            // an algebraic component, as at the grinder's cutting onset): nalgebra's LU
+            // reports it as a failed solve, faer's full-pivoting LU as a Newton failure.
+            Err(DiffsolError::NonLinearSolverError(_) | DiffsolError::LaError(_)) => {}
             Err(e) => return Err(e),
         }
     }
@@ -552,8 +565,8 @@ fn prepare_state<S: OdeSolverState<V>>(
         Some(h) => Some(h),
         None => {
             let s = state.as_ref();
-            let (t, y) = (s.t, s.y.inner().col_as_slice(0));
-            let atol = problem.atol.inner().col_as_slice(0);
+            let (t, y) = (s.t, B::slice(s.y));
+            let atol = B::slice(&problem.atol);
             problem.eqn.initial_step(t, y, atol, problem.rtol, method.start_order(), h_max, span)
         }
     };
@@ -569,7 +582,11 @@ fn prepare_state<S: OdeSolverState<V>>(
     Ok(())
 }
 
-impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
+impl<P: OdeProblem + 'static, B: Backend> Stepper for Diffsol<P, B>
+where
+    for<'b> &'b B::V: VectorRef<B::V>,
+    for<'b> &'b B::M: MatrixRef<B::M>,
+{
     type Problem = P;
 
     fn method_name(&self) -> &'static str {
@@ -665,7 +682,7 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
 
     fn dense_order(&self) -> usize {
         match self.method {
-            DiffsolMethod::Bdf => self.cell.with_dependent(|_, solver| dispatch!(solver, s => s.order())),
+            DiffsolMethod::Bdf => self.cell.with(|_, solver| dispatch!(solver, s => s.order())),
             m => m.dense_order(),
         }
     }
@@ -682,20 +699,20 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
         }
         let t = t.max(lo);
         let mut buf = self.interp.borrow_mut();
-        let res = self.cell.with_dependent(|_, solver| dispatch!(solver, s => s.interpolate_inplace(t, &mut buf)));
+        let res = self.cell.with(|_, solver| dispatch!(solver, s => s.interpolate_inplace(t, &mut buf)));
         res.map_err(|e| SolverError::External {
             t: self.t,
             solver: self.method.name(),
             message: format!("could not interpolate at t = {t:e}: {e}"),
         })?;
-        out.copy_from_slice(buf.inner().col_as_slice(0));
+        out.copy_from_slice(B::slice(&buf));
         Ok(())
     }
 
     fn reinit(&mut self, t: f64, y: &[f64]) -> Result<()> {
         check_state(self.n, t, y)?;
         let mass = OwnedMass::from_problem(self.problem().mass(), self.n).map_err(SolverError::InvalidProblem)?;
-        *self.cell.borrow_owner().eqn.mass.borrow_mut() = mass;
+        *self.cell.owner().eqn.mass.borrow_mut() = mass;
         let old = self.current_diffsol_stats();
         let (method, h0, h_max) = (self.method, self.opts.h0, self.opts.h_max);
         let span = span_to_stop(t, self.t_stop);
@@ -724,10 +741,31 @@ impl<P: OdeProblem + 'static> Stepper for Diffsol<P> {
 
 #[cfg(test)]
 mod tests {
-    use super::{Diffsol, DiffsolMethod};
-    use crate::{integrate_at_times, integrate_to, DenseMatrix, MassMatrix, OdeProblem, Options, SolverError, Stepper};
+    use super::{build, DiffsolMethod};
+    use crate::options::DiffsolBackend;
+    use crate::{
+        integrate_at_times, integrate_to, DenseMatrix, MassMatrix, OdeProblem, Options, Result, SolverError, Stepper,
+    };
 
     const METHODS: [DiffsolMethod; 3] = [DiffsolMethod::Bdf, DiffsolMethod::Esdirk34, DiffsolMethod::TrBdf2];
+    const BACKENDS: [DiffsolBackend; 2] = [DiffsolBackend::Nalgebra, DiffsolBackend::Faer];
+
+    /// Every method on every backend.
+    fn cases() -> impl Iterator<Item = (DiffsolMethod, DiffsolBackend)> {
+        METHODS.into_iter().flat_map(|m| BACKENDS.into_iter().map(move |b| (m, b)))
+    }
+
+    /// A stepper for `problem` at `(0, y0)` running `method` on `backend`.
+    fn make<P: OdeProblem + 'static>(
+        problem: P,
+        method: DiffsolMethod,
+        backend: DiffsolBackend,
+        y0: &[f64],
+        mut opts: Options,
+    ) -> Result<Box<dyn Stepper<Problem = P>>> {
+        opts.diffsol.backend = backend;
+        build(problem, method, 0.0, y0, opts)
+    }
 
     /// y' = -y², y(0) = 1: y = 1/(1+t).
     struct Riccati {
@@ -785,9 +823,9 @@ mod tests {
 
     #[test]
     fn riccati_to_tolerance_with_both_jacobians() {
-        for m in METHODS {
+        for (m, b) in cases() {
             for analytic in [true, false] {
-                let mut s = Diffsol::new(Riccati { analytic }, m, 0.0, &[1.0], Options::new(1e-8, 1e-10)).unwrap();
+                let mut s = make(Riccati { analytic }, m, b, &[1.0], Options::new(1e-8, 1e-10)).unwrap();
                 integrate_to(&mut s, 2.0).unwrap();
                 assert_eq!(s.t(), 2.0);
                 let err = rel(s.y()[0], 1.0 / 3.0);
@@ -801,8 +839,8 @@ mod tests {
 
     #[test]
     fn dense_output_between_steps() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0], Options::new(1e-9, 1e-11)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Riccati { analytic: true }, m, b, &[1.0], Options::new(1e-9, 1e-11)).unwrap();
             let times: Vec<f64> = (1..40).map(|k| 0.05 * f64::from(k)).collect();
             let traj = integrate_at_times(&mut s, &times).unwrap();
             for (i, &t) in times.iter().enumerate() {
@@ -815,14 +853,14 @@ mod tests {
 
     #[test]
     fn diagonal_mass_and_index_one_dae() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Scaled, m, 0.0, &[1.0, 0.0], Options::new(1e-7, 1e-9)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Scaled, m, b, &[1.0, 0.0], Options::new(1e-7, 1e-9)).unwrap();
             integrate_to(&mut s, 1.0).unwrap();
             // y1 follows cos t up to O(1e-3); y2 = ∫ y1 ≈ sin t.
             assert!((s.y()[0] - 1.0f64.cos()).abs() < 2e-3, "{}: {:?}", m.name(), s.y());
             assert!((s.y()[1] - 1.0f64.sin()).abs() < 2e-3, "{}: {:?}", m.name(), s.y());
             // Inconsistent z0 = 0: diffsol makes it consistent (z = 2y).
-            let mut s = Diffsol::new(Dae, m, 0.0, &[1.0, 0.0], Options::new(1e-8, 1e-10)).unwrap();
+            let mut s = make(Dae, m, b, &[1.0, 0.0], Options::new(1e-8, 1e-10)).unwrap();
             assert!((s.y()[1] - 2.0).abs() < 1e-8, "{}: initial {:?}", m.name(), s.y());
             integrate_to(&mut s, 1.0).unwrap();
             let e = 1.0f64.exp();
@@ -832,8 +870,8 @@ mod tests {
 
     #[test]
     fn reinit_restarts_and_keeps_counting() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0], Options::new(1e-8, 1e-10)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Riccati { analytic: true }, m, b, &[1.0], Options::new(1e-8, 1e-10)).unwrap();
             integrate_to(&mut s, 1.0).unwrap();
             let before = *s.stats();
             // Restart at t = 1 from y = 1: y = 1/(1 + (t - 1)).
@@ -853,15 +891,15 @@ mod tests {
 
     #[test]
     fn limits_and_bad_input_are_typed_errors() {
-        for m in METHODS {
+        for (m, b) in cases() {
             let opts = Options::new(1e-10, 1e-12).with_max_steps(5);
-            let mut s = Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0], opts).unwrap();
+            let mut s = make(Riccati { analytic: true }, m, b, &[1.0], opts).unwrap();
             match integrate_to(&mut s, 100.0) {
                 Err(SolverError::TooManySteps { t, max_steps: 5 }) => assert!(t > 0.0 && t < 100.0),
                 other => panic!("{}: {other:?}", m.name()),
             }
             let opts = Options::new(1e-6, 1e-8).with_h_max(0.01);
-            let mut s = Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0], opts).unwrap();
+            let mut s = make(Riccati { analytic: true }, m, b, &[1.0], opts).unwrap();
             let mut last = 0.0;
             while s.t() < 1.0 {
                 s.set_stop_time(Some(1.0));
@@ -873,10 +911,10 @@ mod tests {
             assert!(s.step().is_err(), "stepping at the stop time must fail");
             let fixed = Options::new(1e-6, 1e-8).with_fixed_step(0.1);
             assert!(matches!(
-                Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0], fixed),
+                make(Riccati { analytic: true }, m, b, &[1.0], fixed),
                 Err(SolverError::InvalidOption(_))
             ));
-            assert!(Diffsol::new(Riccati { analytic: true }, m, 0.0, &[1.0, 1.0], Options::default()).is_err());
+            assert!(make(Riccati { analytic: true }, m, b, &[1.0, 1.0], Options::default()).is_err());
         }
     }
 
@@ -893,8 +931,8 @@ mod tests {
 
     #[test]
     fn non_finite_right_hand_side_is_an_error_with_the_time_reached() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Blowup, m, 0.0, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Blowup, m, b, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
             let err = integrate_to(&mut s, 2.0).unwrap_err();
             let t = err.time_reached().unwrap_or_else(|| panic!("{}: {err}", m.name()));
             assert!(t <= 0.5 + 1e-12, "{}: {err}", m.name());
@@ -928,8 +966,8 @@ mod tests {
     /// is met on the grinder at t1, in validation/tests/diffsol.rs.
     #[test]
     fn a_degenerate_algebraic_start_fails_typed_at_t0_with_consistent_counters() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Degenerate, m, 0.0, &[1.0, 0.0], Options::new(1e-6, 1e-8)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Degenerate, m, b, &[1.0, 0.0], Options::new(1e-6, 1e-8)).unwrap();
             let err = integrate_to(&mut s, 1.0).unwrap_err();
             let st = *s.stats();
             match err {
@@ -963,8 +1001,8 @@ mod tests {
 
     #[test]
     fn a_panic_inside_diffsol_is_an_error_with_the_time_reached() {
-        for m in METHODS {
-            let mut s = Diffsol::new(Panics, m, 0.0, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
+        for (m, b) in cases() {
+            let mut s = make(Panics, m, b, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
             let err = integrate_to(&mut s, 2.0).unwrap_err();
             let SolverError::External { t, solver, ref message } = err else { panic!("{}: {err:?}", m.name()) };
             assert!(t > 0.0 && t <= 0.5 && t == s.t(), "{}: {err}", m.name());
@@ -981,15 +1019,41 @@ mod tests {
 
     #[test]
     fn registered_by_name() {
-        for m in METHODS {
+        for (m, b) in cases() {
             let info = crate::registry::method_info(m.name()).unwrap();
             assert_eq!((info.family, info.order, info.dae), ("diffsol", m.order(), true));
-            let mut s =
-                crate::registry::build(m.name(), Riccati { analytic: false }, 0.0, &[1.0], Options::new(1e-8, 1e-10))
-                    .unwrap();
+            let mut opts = Options::new(1e-8, 1e-10);
+            opts.set("diffsol.backend", b.name()).unwrap();
+            assert_eq!(opts.diffsol.backend, b);
+            let mut s = crate::registry::build(m.name(), Riccati { analytic: false }, 0.0, &[1.0], opts).unwrap();
             integrate_to(&mut s, 1.0).unwrap();
             assert!(rel(s.y()[0], 0.5) < 1e-5, "{}: {}", m.name(), s.y()[0]);
             assert_eq!(s.method_name(), m.name());
+        }
+        assert_eq!(Options::default().diffsol.backend, DiffsolBackend::Nalgebra, "diffsol's own default");
+        assert!(Options::default().set("diffsol.backend", "cuda").is_err());
+    }
+
+    /// The backends differ only in their linear algebra (nalgebra's LU pivots by rows,
+    /// faer's fully), so on a well-conditioned problem they take the same steps and agree
+    /// to rounding: the Scaled pair (stiff, diagonal mass) and the index-1 DAE, where any
+    /// difference in how a backend's matrix or vector is read or written by the adapter
+    /// (a transposed Jacobian, a wrong column) would change the steps or the answer.
+    #[test]
+    fn both_backends_take_the_same_steps() {
+        for m in METHODS {
+            let run = |b| {
+                let mut s = make(Scaled, m, b, &[1.0, 0.0], Options::new(1e-7, 1e-9)).unwrap();
+                integrate_to(&mut s, 1.0).unwrap();
+                let mut d = make(Dae, m, b, &[1.0, 0.0], Options::new(1e-8, 1e-10)).unwrap();
+                integrate_to(&mut d, 1.0).unwrap();
+                (s.y().to_vec(), s.stats().steps, d.y().to_vec(), d.stats().steps)
+            };
+            let (na, fa) = (run(DiffsolBackend::Nalgebra), run(DiffsolBackend::Faer));
+            assert_eq!((na.1, na.3), (fa.1, fa.3), "{}: steps differ", m.name());
+            for (x, y) in na.0.iter().chain(&na.2).zip(fa.0.iter().chain(&fa.2)) {
+                assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{}: {na:?} vs {fa:?}", m.name());
+            }
         }
     }
 }
