@@ -12,6 +12,8 @@
 //!
 //! This library holds the small helpers the benchmarks share.
 
+pub mod peers;
+
 use stickslip_models::{build_model, run_model, ModelInstance, RunError};
 use stickslip_solvers::{registry, Stats};
 
