@@ -43,10 +43,10 @@
 //! error-test failures; Newton iterations and failures; rejected = the two failures),
 //! and from counters in the wrapper where it does not: right-hand-side calls (including
 //! the columns of finite-difference Jacobians), Jacobian evaluations, and LU
-//! factorisations and solves (diffsol's `FaerLU` wrapped in a counting linear solver, so
+//! factorisations and solves (the backend's LU wrapped in a counting linear solver, so
 //! the factorisations of the consistent-initialisation Newton are counted too).
 //!
-//! diffsol allocates on the heap in every step (its faer LU allocates its work space in
+//! diffsol allocates on the heap in every step (its LU allocates its work space in
 //! every factorisation and solve, and some vector operations allocate), so these
 //! adapters are outside the allocation-free rule of the design.
 //!
