@@ -46,7 +46,7 @@
 //! factorisations and solves (the backend's LU wrapped in a counting linear solver, so
 //! the factorisations of the consistent-initialisation Newton are counted too).
 //!
-//! diffsol allocates on the heap in every step (its LU allocates its work space in
+//! diffsol allocates on the heap in every step (faer's LU allocates its work space in
 //! every factorisation and solve, and some vector operations allocate), so these
 //! adapters are outside the allocation-free rule of the design.
 //!
