@@ -57,7 +57,7 @@ fn own_stiff_methods_stay_within_the_tolerance_bound() {
     // is within 100 (atol + rtol |y|) at every tolerance (the reliability bound of
     // validation/tests/reliability.rs), and the tightest tolerance is more accurate
     // than the loosest. (diffsol's esdirk34 and trbdf2 are not held to it: on this
-    // problem they miss it at rtol 1e-3 and 1e-4, by up to 14x; see docs/library.md.)
+    // problem they miss it at rtol 1e-3 and 1e-4, by up to 4.6x; see docs/library.md.)
     let rows = run();
     let exact = T_END.sin().abs();
     for info in registry::methods().filter(|m| matches!(m.family, "rosenbrock" | "radau" | "bdf")) {
