@@ -56,7 +56,7 @@
 //! Reichelt 1997), diffsol and Julia's FBDF: order `k` adds `-κ_k γ_k (y_n -
 //! y_n(pred))` to the BDF, which in Nordsieck form only scales the corrector's `l_1`
 //! by `1 - κ_k` (the history update is unchanged) and the error-test constants by the
-//! ratio of the error constants ([`ndf_error_factor`]). Measured here it takes 3–15 %
+//! ratio of the error constants (`ndf_error_factor`). Measured here it takes 3–15 %
 //! fewer steps than the BDF at equal accuracy on HIRES, ROBER, OREGO and VDPOL, not
 //! consistently, so it is not the default (docs/methods.md).
 //!
@@ -80,7 +80,7 @@
 //! the small initial step takes care of it.
 //!
 //! # Start, fixed order, fixed step
-//! Each (re)start is at order 1 with the step from [`crate::initial_step`]
+//! Each (re)start is at order 1 with the step from `initial_step`
 //! (Hairer–Wanner's HINIT for order 1). [`BdfOptions::fixed_order`] runs at one order:
 //! the order rises by one per step up to `max_order` and stays there; with
 //! [`Bdf::set_history`] the run starts at that order from given past values (exact
@@ -145,7 +145,7 @@ pub struct BdfOptions {
     pub suppress_algebraic: Option<bool>,
     /// Use the numerical differentiation formulas (NDF, Klopfenstein–Shampine) instead
     /// of the BDF: each order `k` adds `-κ_k γ_k (y_n - y_n(pred))` to the formula
-    /// (Shampine & Reichelt 1997), see [`ndf_error_factor`].
+    /// (Shampine & Reichelt 1997), see `ndf_error_factor`.
     pub ndf: bool,
 }
 

@@ -17,7 +17,7 @@
 //! ```
 //!
 //! The real matrix is factorised with [`crate::linalg::Lu`], the complex one with
-//! [`crate::linalg_complex::ComplexLu`] (faer's partial-pivoting LU for `c64`).
+//! `ComplexLu` (faer's partial-pivoting LU for `c64`).
 //!
 //! # Newton iteration
 //! - Starting values: on the first step after construction or `reinit`, `Z = 0`;
