@@ -341,7 +341,7 @@ where
         let rhs = self.rhs.ok_or(BuildError::MissingRhs)?;
         let y0 = self.y0.ok_or(BuildError::MissingInitialState)?;
         let n = y0.len();
-        check_mass(&self.mass, n)?;
+        check_mass(self.mass.view(), n)?;
         let algebraic = self.mass.view().algebraic_components(n);
         let mut suppressed = vec![false; n];
         for &i in &self.suppressed {
@@ -368,17 +368,17 @@ where
     }
 }
 
-fn check_mass(mass: &Mass, n: usize) -> Result<(), BuildError> {
+fn check_mass(mass: MassMatrix<'_>, n: usize) -> Result<(), BuildError> {
     match mass {
-        Mass::Identity => Ok(()),
-        Mass::Diagonal(d) if d.len() != n => {
+        MassMatrix::Identity => Ok(()),
+        MassMatrix::Diagonal(d) if d.len() != n => {
             Err(BuildError::Mass(format!("diagonal of length {} for a state of dimension {n}", d.len())))
         }
-        Mass::Dense(m) if m.nrows() != n || m.ncols() != n => {
+        MassMatrix::Dense(m) if m.nrows() != n || m.ncols() != n => {
             Err(BuildError::Mass(format!("{} x {} matrix for a state of dimension {n}", m.nrows(), m.ncols())))
         }
-        Mass::Diagonal(d) if d.iter().any(|v| !v.is_finite()) => Err(BuildError::Mass("non-finite entry".into())),
-        Mass::Dense(m) if m.as_slice().iter().any(|v| !v.is_finite()) => {
+        MassMatrix::Diagonal(d) if d.iter().any(|v| !v.is_finite()) => Err(BuildError::Mass("non-finite entry".into())),
+        MassMatrix::Dense(m) if m.as_slice().iter().any(|v| !v.is_finite()) => {
             Err(BuildError::Mass("non-finite entry".into()))
         }
         _ => Ok(()),
@@ -421,11 +421,7 @@ impl<P: OdeProblem> Ivp<P> {
                 problem.dim()
             )));
         }
-        match problem.mass() {
-            MassMatrix::Identity => {}
-            MassMatrix::Diagonal(d) => check_mass(&Mass::Diagonal(d.to_vec()), n)?,
-            MassMatrix::Dense(m) => check_mass(&Mass::Dense(m.clone()), n)?,
-        }
+        check_mass(problem.mass(), n)?;
         probe(&problem, t0, &y0)?;
         Ok(Self { problem, t0, y0 })
     }
