@@ -118,6 +118,22 @@ pub enum SolverError {
         /// Length of the window.
         window: f64,
     },
+    /// A switch was met tangentially (the guard's rate of change along the flow
+    /// vanished), so the switching time does not depend smoothly on the initial
+    /// state and no saltation matrix exists: a grazing contact.
+    #[error("switch at t = {t:e} is tangential (guard rate {rate:e}): the flow is not differentiable there (grazing)")]
+    Tangential {
+        /// Time of the switch.
+        t: f64,
+        /// The guard's rate of change along the flow, relative to its gradient.
+        rate: f64,
+    },
+    /// A flow to a Poincaré section did not reach it before the time limit.
+    #[error("the section was not reached by t = {t:e}")]
+    SectionNotReached {
+        /// Time reached.
+        t: f64,
+    },
 }
 
 impl SolverError {
@@ -133,6 +149,8 @@ impl SolverError {
             | Self::External { t, .. }
             | Self::NonFinite { t }
             | Self::Zeno { t, .. }
+            | Self::Tangential { t, .. }
+            | Self::SectionNotReached { t }
             | Self::Stiff { t, .. } => Some(t),
             _ => None,
         }

@@ -55,6 +55,7 @@ pub mod stats;
 pub mod stepper;
 #[cfg(test)]
 mod test_problems;
+pub mod variational;
 
 pub use builder::{BuildError, FnProblem, Ivp, Mass, OdeBuilder};
 pub use error::{Result, SolverError};
@@ -69,3 +70,4 @@ pub use problem::{MassMatrix, OdeProblem};
 pub use solve::{solve_stepper, DenseOutput, Event, Output, Solution, SolveOptions};
 pub use stats::Stats;
 pub use stepper::Stepper;
+pub use variational::{flow_derivative, FlowDerivative, Section, SectionHit, Variational};

@@ -1,0 +1,566 @@
+//! Derivatives of a hybrid flow with respect to its initial state, through every
+//! mode switch: what shooting for periodic orbits and Floquet multipliers need.
+//!
+//! [`Variational`] wraps a [`HybridSystem`] of dimension `n` into one of dimension
+//! `n + n²`: the state `y` followed by the sensitivity matrix `S = ∂y(t)/∂y0`
+//! (column-major, column `j` is the derivative with respect to `y0[j]`), which
+//! obeys the variational equation `S' = J(t, y) S` inside a mode. Any registered
+//! method with dense output integrates the pair with error control on both, so
+//! `S` is as accurate as the tolerance asks (internal differentiation of one
+//! method would tie the layer to that method). At a switch located at `τ` on the
+//! guard `g(t, y) = 0` the sensitivities jump by the saltation matrix
+//! (Aizerman and Gantmacher 1958; Leine and Nijmeijer, *Dynamics and Bifurcations
+//! of Non-Smooth Mechanical Systems*, Springer 2004, ch. 2):
+//!
+//! ```text
+//! S⁺ = (I + (f⁺ − f⁻) ∇gᵀ / (∇g·f⁻ + ∂g/∂t)) S⁻
+//! ```
+//!
+//! with `f⁻` and `f⁺` the vector fields of the old and the new mode at the switch.
+//! A projection the transition makes (stick sets the sliding velocity exactly to
+//! zero) moves the state along the guard's normal only, where the saltation has
+//! already put the varied switching point, so it needs no term of its own; the
+//! dimension drop in stick comes out of the formula (with `g = v`, the velocity
+//! row of `S⁺` is zero).
+//!
+//! The guard gradient is taken by central differences of the system's own guard
+//! functions, so the layer needs nothing from a model beyond being a
+//! [`HybridSystem`]; the guards of the catalog models are linear in the state,
+//! where central differences are exact to rounding.
+//!
+//! Limits, refused or documented rather than approximated: the wrapped system
+//! must be an ODE (identity mass matrix); a transition that stores a value
+//! computed from the state in the new mode (the memory law's held force) is not
+//! differentiated, so callers refuse such systems (see
+//! `stickslip_models::Model::switches_store_state`); several guards firing at
+//! one instant are treated as the first of them.
+
+use crate::error::{Result, SolverError};
+use crate::events::{Direction, EventSet};
+use crate::fd;
+use crate::hybrid::{run_hybrid, HybridOptions, HybridSystem, ModeSwitch, Transition};
+use crate::linalg::DenseMatrix;
+use crate::options::{validate_interval, Atol, Options};
+use crate::problem::{MassMatrix, OdeProblem};
+use crate::registry;
+use crate::stats::Stats;
+use std::cell::RefCell;
+
+/// A Poincaré section `y[component] = level`, crossed in `direction`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Section {
+    /// The state component that defines the section.
+    pub component: usize,
+    /// Its value on the section.
+    pub level: f64,
+    /// The crossing direction that counts.
+    pub direction: Direction,
+}
+
+/// Where a flow met its section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionHit {
+    /// The hitting time.
+    pub t: f64,
+    /// The state there.
+    pub y: Vec<f64>,
+    /// The vector field there (in the mode in force).
+    pub f: Vec<f64>,
+    /// `∂τ/∂y0`: how the hitting time moves with the initial state.
+    pub time_gradient: Vec<f64>,
+}
+
+/// A hybrid system together with its variational equation (module docs).
+#[derive(Debug)]
+pub struct Variational<H> {
+    base: H,
+    n: usize,
+    section: Option<Section>,
+    /// Typical magnitude of each component (difference increments of the guards).
+    scale: Vec<f64>,
+    scratch: RefCell<Scratch>,
+    /// The section hit and the sensitivities there.
+    hit: Option<(SectionHit, Vec<f64>)>,
+}
+
+#[derive(Debug)]
+struct Scratch {
+    jac: DenseMatrix,
+    yw: Vec<f64>,
+    fw: Vec<f64>,
+    stats: Stats,
+}
+
+impl<H: HybridSystem> Variational<H> {
+    /// Wraps `base`; `scale[i]` is the typical magnitude of component `i` (used for
+    /// the difference increments of the guard gradients).
+    ///
+    /// # Errors
+    /// A system with a mass matrix other than the identity, a section component out
+    /// of range, or a `scale` of the wrong length or with non-positive entries.
+    pub fn new(base: H, section: Option<Section>, scale: Vec<f64>) -> Result<Self> {
+        let n = base.dim();
+        if !base.mass().is_identity() {
+            return Err(SolverError::InvalidProblem(
+                "sensitivities through switches need an explicit ODE (identity mass matrix)".into(),
+            ));
+        }
+        if let Some(s) = section {
+            if s.component >= n || !s.level.is_finite() {
+                return Err(SolverError::InvalidProblem(format!(
+                    "section on component {} at level {} of a system of dimension {n}",
+                    s.component, s.level
+                )));
+            }
+        }
+        if scale.len() != n || !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
+            return Err(SolverError::InvalidOption(format!("{} positive scales needed", n)));
+        }
+        let scratch =
+            Scratch { jac: DenseMatrix::zeros(n, n), yw: vec![0.0; n], fw: vec![0.0; n], stats: Stats::default() };
+        Ok(Self { base, n, section, scale, scratch: RefCell::new(scratch), hit: None })
+    }
+
+    /// The wrapped system.
+    #[must_use]
+    pub fn base(&self) -> &H {
+        &self.base
+    }
+
+    /// The augmented initial state `(y0, I)`.
+    #[must_use]
+    pub fn initial_state(&self, y0: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut ya = vec![0.0; n + n * n];
+        ya[..n].copy_from_slice(y0);
+        for j in 0..n {
+            ya[n + j * n + j] = 1.0;
+        }
+        ya
+    }
+
+    /// `opts` for the augmented state: the state keeps its tolerances; entry
+    /// `S[i][j]` gets `atol_i / scale_j`, the absolute tolerance of `y_i` per unit of
+    /// `y0_j`.
+    #[must_use]
+    pub fn options(&self, opts: &Options) -> Options {
+        let n = self.n;
+        let atol = opts.atol_vector(n);
+        let mut v = atol.clone();
+        for j in 0..n {
+            v.extend(atol.iter().map(|a| a / self.scale[j]));
+        }
+        Options { atol: Atol::Vector(v), ..opts.clone() }
+    }
+
+    /// Central-difference gradient of guard `i` in `y` and its `t` derivative.
+    fn guard_gradient(&self, i: usize, t: f64, y: &[f64]) -> (Vec<f64>, f64) {
+        let m = self.base.event_count();
+        let mut g = vec![0.0; m];
+        let mut yw = y.to_vec();
+        let h_rel = f64::EPSILON.cbrt();
+        let mut diff = |yw: &[f64], tp: f64, tm: f64, ym: Option<&[f64]>| {
+            self.base.eval_events(tp, yw, &mut g);
+            let gp = g[i];
+            self.base.eval_events(tm, ym.unwrap_or(yw), &mut g);
+            gp - g[i]
+        };
+        let mut grad = vec![0.0; self.n];
+        for j in 0..self.n {
+            let h = h_rel * y[j].abs().max(self.scale[j]);
+            yw[j] = y[j] + h;
+            let mut ym = y.to_vec();
+            ym[j] = y[j] - h;
+            grad[j] = diff(&yw, t, t, Some(&ym)) / (yw[j] - ym[j]);
+            yw[j] = y[j];
+        }
+        let ht = h_rel * t.abs().max(1.0);
+        let g_t = diff(y, t + ht, t - ht, None) / (2.0 * ht);
+        (grad, g_t)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `|rate|` below this fraction of `|∇g| |f| + |∂g/∂t|` is a tangential switch.
+const TANGENTIAL: f64 = 1e-10;
+
+/// Whether a switch with guard rate `rate` (against the scale `norm`) is
+/// tangential, or not finite.
+fn tangential(rate: f64, norm: f64) -> bool {
+    rate.is_nan() || rate.abs() <= TANGENTIAL * norm
+}
+
+impl<H: HybridSystem> OdeProblem for Variational<H> {
+    fn dim(&self) -> usize {
+        self.n + self.n * self.n
+    }
+
+    fn rhs(&self, t: f64, ya: &[f64], da: &mut [f64]) {
+        let n = self.n;
+        let (y, s) = ya.split_at(n);
+        let (dy, ds) = da.split_at_mut(n);
+        self.base.rhs(t, y, dy);
+        let mut sc = self.scratch.borrow_mut();
+        let Scratch { jac, yw, fw, stats } = &mut *sc;
+        fd::jacobian(&self.base, t, y, dy, jac, yw, fw, stats);
+        for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
+            jac.mul_vec(sj, dsj);
+        }
+    }
+
+    fn is_autonomous(&self) -> bool {
+        self.base.is_autonomous()
+    }
+
+    fn mass(&self) -> MassMatrix<'_> {
+        MassMatrix::Identity
+    }
+}
+
+impl<H: HybridSystem> EventSet for Variational<H> {
+    fn event_count(&self) -> usize {
+        self.base.event_count() + usize::from(self.section.is_some())
+    }
+
+    fn eval_events(&self, t: f64, ya: &[f64], g: &mut [f64]) {
+        let m = self.base.event_count();
+        self.base.eval_events(t, &ya[..self.n], &mut g[..m]);
+        if let Some(s) = self.section {
+            g[m] = ya[s.component] - s.level;
+        }
+    }
+
+    fn direction(&self, i: usize) -> Direction {
+        match self.section {
+            Some(s) if i == self.base.event_count() => s.direction,
+            _ => self.base.direction(i),
+        }
+    }
+}
+
+impl<H: HybridSystem> HybridSystem for Variational<H> {
+    type Mode = H::Mode;
+
+    fn mode(&self) -> H::Mode {
+        self.base.mode()
+    }
+
+    fn initialize(&mut self, t: f64, ya: &mut [f64]) -> Result<()> {
+        self.hit = None;
+        self.base.initialize(t, &mut ya[..self.n])
+    }
+
+    fn transition(&mut self, t: f64, ya: &mut [f64], fired: &[usize]) -> Result<Transition<H::Mode>> {
+        let n = self.n;
+        let m = self.base.event_count();
+        if let Some(sec) = self.section.filter(|_| fired.contains(&m)) {
+            let (y, s) = ya.split_at(n);
+            let mut f = vec![0.0; n];
+            self.base.rhs(t, y, &mut f);
+            let rate = f[sec.component];
+            let c = sec.component;
+            let norm = f.iter().zip(&self.scale).map(|(v, sc)| (v / sc).abs()).fold(0.0, f64::max) * self.scale[c];
+            if tangential(rate, norm) {
+                return Err(SolverError::Tangential { t, rate: rate / norm.max(f64::MIN_POSITIVE) });
+            }
+            let time_gradient = (0..n).map(|j| -s[j * n + c] / rate).collect();
+            self.hit = Some((SectionHit { t, y: y.to_vec(), f, time_gradient }, s.to_vec()));
+            return Ok(Transition::Stop);
+        }
+        let (y, s) = ya.split_at_mut(n);
+        let mut f_minus = vec![0.0; n];
+        self.base.rhs(t, y, &mut f_minus);
+        let (grad, g_t) = fired.first().map_or((vec![0.0; n], 0.0), |&i| self.guard_gradient(i, t, y));
+        let transition = self.base.transition(t, y, fired)?;
+        if let Transition::Switch(_) = transition {
+            let rate = dot(&grad, &f_minus) + g_t;
+            let grad_norm = grad.iter().zip(&self.scale).map(|(g, s)| (g * s).abs()).fold(0.0, f64::max);
+            let f_norm = f_minus.iter().zip(&self.scale).map(|(f, s)| (f / s).abs()).fold(0.0, f64::max);
+            let norm = grad_norm * f_norm + g_t.abs();
+            if tangential(rate, norm) {
+                return Err(SolverError::Tangential { t, rate: rate / norm.max(f64::MIN_POSITIVE) });
+            }
+            let mut f_plus = vec![0.0; n];
+            self.base.rhs(t, y, &mut f_plus);
+            for col in s.chunks_exact_mut(n) {
+                let w = dot(&grad, col) / rate;
+                for ((c, fp), fm) in col.iter_mut().zip(&f_plus).zip(&f_minus) {
+                    *c += (fp - fm) * w;
+                }
+            }
+        }
+        Ok(transition)
+    }
+}
+
+/// The flow of a hybrid system and its derivative with respect to the initial state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowDerivative<M> {
+    /// Time reached: the end time, or the section's hitting time.
+    pub t: f64,
+    /// The state there.
+    pub y: Vec<f64>,
+    /// `∂y(t)/∂y0` at fixed `t` (for a section run: at the hitting time, holding it
+    /// fixed; [`FlowDerivative::return_map_jacobian`] adds how the time moves).
+    pub jacobian: DenseMatrix,
+    /// The section hit, when a section was given.
+    pub hit: Option<SectionHit>,
+    /// Every mode switch on the way.
+    pub switches: Vec<ModeSwitch<M>>,
+    /// The mode at the end.
+    pub mode: M,
+    /// The method's work (on the augmented system of dimension `n + n²`).
+    pub stats: Stats,
+}
+
+impl<M> FlowDerivative<M> {
+    /// The Jacobian of the map `y0 ↦ y(τ(y0)) − τ(y0) d` of a section run, where `d`
+    /// is the system's drift (`y(t + s) = y(t) + s d` maps solutions to solutions;
+    /// zero for an autonomous system): `S + (f − d) ∇τᵀ`. Without a hit, `S`.
+    #[must_use]
+    pub fn return_map_jacobian(&self, drift: &[f64]) -> DenseMatrix {
+        let mut a = self.jacobian.clone();
+        if let Some(hit) = &self.hit {
+            for (j, g) in hit.time_gradient.iter().enumerate() {
+                for (i, c) in a.col_mut(j).iter_mut().enumerate() {
+                    *c += (hit.f[i] - drift[i]) * g;
+                }
+            }
+        }
+        a
+    }
+}
+
+/// Integrates `system` and its variational equation with the registered method
+/// `method` from `(t0, y0)` to `t_max`, or to the first crossing of `section` if one
+/// is given (then reaching `t_max` first is an error), through every switch.
+/// `scale[i]` is the typical magnitude of component `i` (as in [`Variational::new`]).
+///
+/// # Errors
+/// Invalid options, interval or method; a method without dense output; solver
+/// failures with the time reached; [`SolverError::Tangential`] at a grazing switch
+/// or section; [`SolverError::SectionNotReached`].
+pub fn flow_derivative<H: HybridSystem + 'static>(
+    method: &str,
+    system: H,
+    t0: f64,
+    y0: &[f64],
+    t_max: f64,
+    section: Option<Section>,
+    scale: Vec<f64>,
+    opts: &Options,
+    hybrid: &HybridOptions,
+) -> Result<FlowDerivative<H::Mode>> {
+    opts.validate_for_state(y0)?;
+    validate_interval(t0, t_max)?;
+    if y0.len() != system.dim() {
+        return Err(SolverError::InvalidProblem(format!(
+            "y0 has {} components, the system {}",
+            y0.len(),
+            system.dim()
+        )));
+    }
+    let n = y0.len();
+    let var = Variational::new(system, section, scale)?;
+    let ya0 = var.initial_state(y0);
+    let aug = var.options(opts);
+    let mut stepper = registry::build(method, var, t0, &ya0, aug)?;
+    let hopts = HybridOptions { sample_switches: false, ..hybrid.clone() };
+    let run = run_hybrid(&mut *stepper, t_max, &[], &hopts)?;
+    let stats = *stepper.stats();
+    let mode = stepper.problem().mode();
+    let mut jacobian = DenseMatrix::zeros(n, n);
+    let (t, y, hit) = match (stepper.problem_mut().hit.take(), section) {
+        (Some((hit, s)), _) => {
+            jacobian.as_mut_slice().copy_from_slice(&s);
+            (hit.t, hit.y.clone(), Some(hit))
+        }
+        (None, Some(_)) => return Err(SolverError::SectionNotReached { t: run.t_final }),
+        (None, None) => {
+            jacobian.as_mut_slice().copy_from_slice(&stepper.y()[n..]);
+            (run.t_final, stepper.y()[..n].to_vec(), None)
+        }
+    };
+    Ok(FlowDerivative { t, y, jacobian, hit, switches: run.switches, mode, stats })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `x' = v, v' = -x`, one mode, no guards; `section`: none.
+    #[derive(Debug)]
+    struct Oscillator;
+    impl OdeProblem for Oscillator {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+        fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut DenseMatrix) -> bool {
+            jac[(0, 1)] = 1.0;
+            jac[(1, 0)] = -1.0;
+            true
+        }
+    }
+    impl EventSet for Oscillator {
+        fn event_count(&self) -> usize {
+            0
+        }
+        fn eval_events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    }
+    impl HybridSystem for Oscillator {
+        type Mode = u8;
+        fn mode(&self) -> u8 {
+            0
+        }
+        fn initialize(&mut self, _t: f64, _y: &mut [f64]) -> Result<()> {
+            Ok(())
+        }
+        fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> Result<Transition<u8>> {
+            Ok(Transition::Continue)
+        }
+    }
+
+    /// Mode A: `x' = 1, w' = x` until `x = 1`; mode B: `x' = 2, w' = 0`.
+    #[derive(Debug)]
+    struct TwoModes {
+        b: bool,
+    }
+    impl OdeProblem for TwoModes {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            if self.b {
+                dy[0] = 2.0;
+                dy[1] = 0.0;
+            } else {
+                dy[0] = 1.0;
+                dy[1] = y[0];
+            }
+        }
+    }
+    impl EventSet for TwoModes {
+        fn event_count(&self) -> usize {
+            usize::from(!self.b)
+        }
+        fn eval_events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+            if !self.b {
+                g[0] = y[0] - 1.0;
+            }
+        }
+        fn direction(&self, _i: usize) -> Direction {
+            Direction::Rising
+        }
+    }
+    impl HybridSystem for TwoModes {
+        type Mode = bool;
+        fn mode(&self) -> bool {
+            self.b
+        }
+        fn initialize(&mut self, _t: f64, y: &mut [f64]) -> Result<()> {
+            self.b = y[0] >= 1.0;
+            Ok(())
+        }
+        fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> Result<Transition<bool>> {
+            self.b = true;
+            Ok(Transition::Switch(true))
+        }
+    }
+
+    const METHODS: [&str; 6] = ["rodas5p", "rodas4", "ros3p", "radau5", "bdf", "dopri5"];
+
+    fn max_diff(a: &DenseMatrix, b: &[[f64; 2]; 2]) -> f64 {
+        (0..2).flat_map(|i| (0..2).map(move |j| (i, j))).map(|(i, j)| (a[(i, j)] - b[i][j]).abs()).fold(0.0, f64::max)
+    }
+
+    /// The monodromy of the harmonic oscillator over `t` is the rotation
+    /// `[[cos t, sin t], [-sin t, cos t]]` (exact solution of `S' = J S`).
+    #[test]
+    fn linear_oscillator_monodromy_is_the_rotation() {
+        let t = 2.0 * std::f64::consts::PI;
+        for m in METHODS {
+            let opts = Options::new(1e-10, 1e-12);
+            let fl = flow_derivative(
+                m,
+                Oscillator,
+                0.0,
+                &[0.3, -0.4],
+                t,
+                None,
+                vec![1.0; 2],
+                &opts,
+                &HybridOptions::default(),
+            )
+            .unwrap();
+            let exact = [[t.cos(), t.sin()], [-t.sin(), t.cos()]];
+            assert!(max_diff(&fl.jacobian, &exact) < 1e-7, "{m}: {:?}", fl.jacobian);
+        }
+    }
+
+    /// Through one switch: with `τ = 1 − x0`, `x(T) = 1 + 2 (T − τ)` and
+    /// `w(T) = w0 + x0 τ + τ²/2`, so `∂(x, w)(T)/∂(x0, w0) = [[2, 0], [−x0, 1]]`;
+    /// the saltation `I + (f⁺ − f⁻) ∇gᵀ / (∇g·f⁻)` produces it.
+    #[test]
+    fn saltation_through_a_switch_matches_the_closed_form() {
+        let x0 = 0.25;
+        for m in METHODS {
+            let opts = Options::new(1e-10, 1e-12);
+            let sys = TwoModes { b: false };
+            let fl =
+                flow_derivative(m, sys, 0.0, &[x0, 0.5], 2.0, None, vec![1.0; 2], &opts, &HybridOptions::default())
+                    .unwrap();
+            assert_eq!(fl.switches.len(), 1, "{m}");
+            assert!(max_diff(&fl.jacobian, &[[2.0, 0.0], [-x0, 1.0]]) < 1e-8, "{m}: {:?}", fl.jacobian);
+        }
+    }
+
+    /// The oscillator's section `v = 0` crossed downwards is met at `x = r =
+    /// hypot(x0, v0)`, so the return map is `(x0, v0) ↦ (r, 0)` with Jacobian
+    /// `[[x0/r, v0/r], [0, 0]]` (the zero row: the section fixes `v`).
+    #[test]
+    fn section_map_jacobian_matches_the_closed_form() {
+        let (x0, v0) = (0.6, 0.8);
+        let section = Section { component: 1, level: 0.0, direction: Direction::Falling };
+        for m in METHODS {
+            let opts = Options::new(1e-10, 1e-12);
+            let fl = flow_derivative(
+                m,
+                Oscillator,
+                0.0,
+                &[x0, v0],
+                10.0,
+                Some(section),
+                vec![1.0; 2],
+                &opts,
+                &HybridOptions::default(),
+            )
+            .unwrap();
+            let hit = fl.hit.as_ref().unwrap();
+            assert!((hit.t - (0.8f64).atan2(0.6)).abs() < 1e-8, "{m}: {}", hit.t);
+            let dp = fl.return_map_jacobian(&[0.0, 0.0]);
+            assert!(max_diff(&dp, &[[0.6, 0.8], [0.0, 0.0]]) < 1e-7, "{m}: {dp:?}");
+        }
+        // Not reached within the time limit: a typed error with the time reached.
+        let opts = Options::new(1e-8, 1e-10);
+        let err = flow_derivative(
+            "rodas5p",
+            Oscillator,
+            0.0,
+            &[x0, v0],
+            0.5,
+            Some(section),
+            vec![1.0; 2],
+            &opts,
+            &HybridOptions::default(),
+        )
+        .unwrap_err();
+        assert_eq!(err, SolverError::SectionNotReached { t: 0.5 });
+    }
+}
