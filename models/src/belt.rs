@@ -256,6 +256,11 @@ impl HybridSystem for Belt {
         Ok(())
     }
 
+    /// The integrator Jacobian is exact in every column (stick's field is constant).
+    fn flow_jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
+        self.jacobian(t, y, jac)
+    }
+
     fn transition(&mut self, _t: f64, y: &mut [f64], fired: &[usize]) -> SolverResult<Transition<ContactMode>> {
         let next = match self.mode {
             ContactMode::Stick => {

@@ -134,6 +134,21 @@ pub trait Model: HybridSystem<Mode = ContactMode> + Send + Sync {
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         None
     }
+    /// The drift `d` of the model's symmetry, if it has one: `y(t + s) = y(t) + s d`
+    /// maps solutions to solutions (zero for an autonomous model; the carriage
+    /// speed on every position of a belt-driven machine). With it a periodic
+    /// orbit is a closed curve of `y - t d`, and steady sliding an equilibrium of
+    /// `f - d`. `None`: no such symmetry (a time-dependent load), so neither exists.
+    fn drift(&self) -> Option<Vec<f64>> {
+        self.is_autonomous().then(|| vec![0.0; self.dim()])
+    }
+    /// Whether a switch stores a value computed from the state in the new mode
+    /// (the memory law's held force). The variational layer
+    /// (`stickslip_solvers::variational`) does not differentiate such values, so
+    /// sensitivities, periodic orbits and continuation refuse these models.
+    fn switches_store_state(&self) -> bool {
+        false
+    }
 }
 
 impl<M: Model + ?Sized> Model for Box<M> {
@@ -142,6 +157,12 @@ impl<M: Model + ?Sized> Model for Box<M> {
     }
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         (**self).energy_account()
+    }
+    fn drift(&self) -> Option<Vec<f64>> {
+        (**self).drift()
+    }
+    fn switches_store_state(&self) -> bool {
+        (**self).switches_store_state()
     }
 }
 

@@ -35,6 +35,7 @@ pub mod error;
 pub mod grinder;
 pub mod motion;
 pub mod observe;
+pub mod orbits;
 pub mod params;
 pub mod run;
 pub mod testset;

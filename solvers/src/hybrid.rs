@@ -49,6 +49,16 @@ pub trait HybridSystem: OdeProblem + EventSet {
     /// # Errors
     /// A state from which no mode can continue.
     fn transition(&mut self, t: f64, y: &mut [f64], fired: &[usize]) -> Result<Transition<Self::Mode>>;
+
+    /// The Jacobian of the current mode's vector field with every column exact, for
+    /// the variational equation (`crate::variational`) into a zeroed `jac`. The
+    /// Jacobian given to integrators may drop columns that only multiply zero stage
+    /// increments (frozen components in stick), which a sensitivity does not allow;
+    /// returns `false` if the system has none, and central differences are used.
+    fn flow_jacobian(&self, t: f64, y: &[f64], jac: &mut crate::linalg::DenseMatrix) -> bool {
+        let _ = (t, y, jac);
+        false
+    }
 }
 
 /// One recorded mode switch.
@@ -225,5 +235,8 @@ impl<H: HybridSystem + ?Sized> HybridSystem for Box<H> {
     }
     fn transition(&mut self, t: f64, y: &mut [f64], fired: &[usize]) -> Result<Transition<Self::Mode>> {
         (**self).transition(t, y, fired)
+    }
+    fn flow_jacobian(&self, t: f64, y: &[f64], jac: &mut crate::linalg::DenseMatrix) -> bool {
+        (**self).flow_jacobian(t, y, jac)
     }
 }

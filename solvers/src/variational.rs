@@ -23,10 +23,13 @@
 //! dimension drop in stick comes out of the formula (with `g = v`, the velocity
 //! row of `S⁺` is zero).
 //!
-//! The guard gradient is taken by central differences of the system's own guard
-//! functions, so the layer needs nothing from a model beyond being a
-//! [`HybridSystem`]; the guards of the catalog models are linear in the state,
-//! where central differences are exact to rounding.
+//! The Jacobian in the variational equation is the system's
+//! [`HybridSystem::flow_jacobian`] (exact in every column; the Jacobian given to
+//! integrators may drop columns of frozen components), or central differences of
+//! its right-hand side; guard gradients are central differences of its own guard
+//! functions (linear in the state for the catalog models, where they are exact to
+//! rounding). So the layer needs nothing from a model beyond being a
+//! [`HybridSystem`].
 //!
 //! Limits, refused or documented rather than approximated: the wrapped system
 //! must be an ODE (identity mass matrix); a transition that stores a value
@@ -37,7 +40,6 @@
 
 use crate::error::{Result, SolverError};
 use crate::events::{Direction, EventSet};
-use crate::fd;
 use crate::hybrid::{run_hybrid, HybridOptions, HybridSystem, ModeSwitch, Transition};
 use crate::linalg::DenseMatrix;
 use crate::options::{validate_interval, Atol, Options};
@@ -55,6 +57,9 @@ pub struct Section {
     pub level: f64,
     /// The crossing direction that counts.
     pub direction: Direction,
+    /// Crossings before this time are not counted (a start on the section, whose
+    /// departure a locator may report as a crossing).
+    pub min_time: f64,
 }
 
 /// Where a flow met its section.
@@ -86,10 +91,15 @@ pub struct Variational<H> {
 #[derive(Debug)]
 struct Scratch {
     jac: DenseMatrix,
-    yw: Vec<f64>,
-    fw: Vec<f64>,
-    stats: Stats,
+    jp: DenseMatrix,
+    jm: DenseMatrix,
+    yk: Vec<f64>,
+    work: Vec<f64>,
 }
+
+/// Relative increment of the central differences (`ε^(1/3)`, balancing truncation
+/// against rounding).
+const DIFF_STEP: f64 = 6.055_454_452_393_343e-6;
 
 impl<H: HybridSystem> Variational<H> {
     /// Wraps `base`; `scale[i]` is the typical magnitude of component `i` (used for
@@ -116,8 +126,13 @@ impl<H: HybridSystem> Variational<H> {
         if scale.len() != n || !scale.iter().all(|s| s.is_finite() && *s > 0.0) {
             return Err(SolverError::InvalidOption(format!("{} positive scales needed", n)));
         }
-        let scratch =
-            Scratch { jac: DenseMatrix::zeros(n, n), yw: vec![0.0; n], fw: vec![0.0; n], stats: Stats::default() };
+        let scratch = Scratch {
+            jac: DenseMatrix::zeros(n, n),
+            jp: DenseMatrix::zeros(n, n),
+            jm: DenseMatrix::zeros(n, n),
+            yk: vec![0.0; n],
+            work: vec![0.0; 3 * n],
+        };
         Ok(Self { base, n, section, scale, scratch: RefCell::new(scratch), hit: None })
     }
 
@@ -153,12 +168,39 @@ impl<H: HybridSystem> Variational<H> {
         Options { atol: Atol::Vector(v), ..opts.clone() }
     }
 
+    /// `J = ∂f/∂y` at `(t, y)`: the system's [`HybridSystem::flow_jacobian`] if it
+    /// has one, else central differences of its right-hand side (not its
+    /// integrator Jacobian, which may drop columns a sensitivity needs).
+    /// `work` holds `3 n` values.
+    fn mode_jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix, work: &mut [f64]) {
+        jac.fill_zero();
+        if self.base.flow_jacobian(t, y, jac) {
+            return;
+        }
+        let n = self.n;
+        let (yw, rest) = work.split_at_mut(n);
+        let (fp, fm) = rest.split_at_mut(n);
+        yw.copy_from_slice(y);
+        for j in 0..n {
+            let h = DIFF_STEP * y[j].abs().max(self.scale[j]);
+            yw[j] = y[j] + h;
+            self.base.rhs(t, yw, fp);
+            yw[j] = y[j] - h;
+            self.base.rhs(t, yw, fm);
+            yw[j] = y[j];
+            let inv = 1.0 / (2.0 * h);
+            for ((c, p), m) in jac.col_mut(j).iter_mut().zip(fp.iter()).zip(fm.iter()) {
+                *c = (p - m) * inv;
+            }
+        }
+    }
+
     /// Central-difference gradient of guard `i` in `y` and its `t` derivative.
     fn guard_gradient(&self, i: usize, t: f64, y: &[f64]) -> (Vec<f64>, f64) {
         let m = self.base.event_count();
         let mut g = vec![0.0; m];
         let mut yw = y.to_vec();
-        let h_rel = f64::EPSILON.cbrt();
+        let h_rel = DIFF_STEP;
         let mut diff = |yw: &[f64], tp: f64, tm: f64, ym: Option<&[f64]>| {
             self.base.eval_events(tp, yw, &mut g);
             let gp = g[i];
@@ -204,11 +246,76 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         let (dy, ds) = da.split_at_mut(n);
         self.base.rhs(t, y, dy);
         let mut sc = self.scratch.borrow_mut();
-        let Scratch { jac, yw, fw, stats } = &mut *sc;
-        fd::jacobian(&self.base, t, y, dy, jac, yw, fw, stats);
+        let Scratch { jac, work, .. } = &mut *sc;
+        self.mode_jacobian(t, y, jac, work);
         for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
             jac.mul_vec(sj, dsj);
         }
+    }
+
+    /// `[[J, 0], [∂(J S)/∂y, I ⊗ J]]`, with the second derivatives in the lower-left
+    /// block by central differences of the central-difference `J` (relative error
+    /// about `ε^(1/3)`): an integrator's own forward differences of this right-hand
+    /// side would difference the rounding of `J` and make that block noise.
+    fn jacobian(&self, t: f64, ya: &[f64], out: &mut DenseMatrix) -> bool {
+        let n = self.n;
+        let (y, s) = ya.split_at(n);
+        let mut sc = self.scratch.borrow_mut();
+        let Scratch { jac, jp, jm, yk, work } = &mut *sc;
+        self.mode_jacobian(t, y, jac, work);
+        for k in 0..n {
+            for i in 0..n {
+                out[(i, k)] = jac[(i, k)];
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    out[(n + j * n + i, n + j * n + k)] = jac[(i, k)];
+                }
+            }
+        }
+        yk.copy_from_slice(y);
+        for k in 0..n {
+            let h = DIFF_STEP * y[k].abs().max(self.scale[k]);
+            yk[k] = y[k] + h;
+            self.mode_jacobian(t, yk, jp, work);
+            yk[k] = y[k] - h;
+            self.mode_jacobian(t, yk, jm, work);
+            yk[k] = y[k];
+            let inv = 1.0 / (2.0 * h);
+            for (j, sj) in s.chunks_exact(n).enumerate() {
+                for i in 0..n {
+                    let d: f64 = (0..n).map(|l| (jp[(i, l)] - jm[(i, l)]) * sj[l]).sum();
+                    out[(n + j * n + i, k)] = d * inv;
+                }
+            }
+        }
+        true
+    }
+
+    /// `∂f/∂t` of both parts by central differences in `t`.
+    fn time_derivative(&self, t: f64, ya: &[f64], out: &mut [f64]) -> bool {
+        let n = self.n;
+        let (y, s) = ya.split_at(n);
+        let mut sc = self.scratch.borrow_mut();
+        let Scratch { jp, jm, work, .. } = &mut *sc;
+        let h = DIFF_STEP * t.abs().max(1.0);
+        let (tp, tm) = (t + h, t - h);
+        let inv = 1.0 / (tp - tm);
+        self.mode_jacobian(tp, y, jp, work);
+        self.mode_jacobian(tm, y, jm, work);
+        let (fp, fm) = work.split_at_mut(n);
+        self.base.rhs(tp, y, fp);
+        self.base.rhs(tm, y, &mut fm[..n]);
+        let (dy, ds) = out.split_at_mut(n);
+        for i in 0..n {
+            dy[i] = (fp[i] - fm[i]) * inv;
+        }
+        for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
+            for i in 0..n {
+                dsj[i] = (0..n).map(|l| (jp[(i, l)] - jm[(i, l)]) * sj[l]).sum::<f64>() * inv;
+            }
+        }
+        true
     }
 
     fn is_autonomous(&self) -> bool {
@@ -257,6 +364,9 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
         let n = self.n;
         let m = self.base.event_count();
         if let Some(sec) = self.section.filter(|_| fired.contains(&m)) {
+            if t < sec.min_time {
+                return Ok(Transition::Continue);
+            }
             let (y, s) = ya.split_at(n);
             let mut f = vec![0.0; n];
             self.base.rhs(t, y, &mut f);
@@ -527,7 +637,7 @@ mod tests {
     #[test]
     fn section_map_jacobian_matches_the_closed_form() {
         let (x0, v0) = (0.6, 0.8);
-        let section = Section { component: 1, level: 0.0, direction: Direction::Falling };
+        let section = Section { component: 1, level: 0.0, direction: Direction::Falling, min_time: 0.0 };
         for m in METHODS {
             let opts = Options::new(1e-10, 1e-12);
             let fl = flow_derivative(

@@ -515,6 +515,18 @@ impl Model for GrinderHybrid {
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         Some(self)
     }
+    /// Phase I: the carriage speed `v0` on both positions (the equations see only
+    /// `x0 + v0 t - x1` and `x1 - x2`). Phase II has none: the cutting ramp
+    /// depends on `t` itself.
+    fn drift(&self) -> Option<Vec<f64>> {
+        match &self.body {
+            Body::One(p) => Some(vec![p.table.v0, 0.0, p.table.v0, 0.0]),
+            Body::Two(_) => None,
+        }
+    }
+    fn switches_store_state(&self) -> bool {
+        self.memory
+    }
 }
 
 impl HybridSystem for GrinderHybrid {
@@ -548,6 +560,12 @@ impl HybridSystem for GrinderHybrid {
         self.body.make_consistent(t, y);
         self.apply_mode();
         Ok(())
+    }
+
+    /// The body's Jacobian in the current branch, with the columns of frozen
+    /// components kept (the workpiece still feels the stuck table's position).
+    fn flow_jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
+        self.body.problem().jacobian(t, y, jac)
     }
 
     fn transition(&mut self, t: f64, y: &mut [f64], fired: &[usize]) -> SolverResult<Transition<ContactMode>> {

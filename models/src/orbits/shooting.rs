@@ -1,0 +1,262 @@
+//! Periodic orbits by Newton shooting on the Poincaré section, and their Floquet
+//! multipliers.
+//!
+//! With `P` the return map to the section in the frame `y − t d` (module docs of
+//! [`super`]), a periodic orbit is a fixed point `P(z) = z`. Each Newton step
+//! takes one flow with its sensitivities (`stickslip_solvers::flow_derivative`),
+//! which gives `P(z)` and `DP = S + (f − d) ∇τᵀ`, and solves `(DP − I) δ = z − P(z)`.
+//! `DP − I` is regular at an isolated orbit: `DP` maps the flow direction to zero
+//! and has the non-trivial multipliers as its other eigenvalues. The monodromy
+//! matrix `S(T)` (saltations included) has the multipliers themselves: the
+//! trivial one, 1, with the flow direction as eigenvector, a zero for every
+//! stick phase (the velocity row that sticking wipes out), and the rest.
+
+use super::{eigenvalues, Frame, ModelSpec, OrbitError, Prepared, Result};
+use crate::contact::ContactMode;
+use crate::run::run_model;
+use stickslip_solvers::linalg::Lu;
+use stickslip_solvers::{flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem};
+
+/// How to compute a periodic orbit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShootingOptions {
+    /// Registered method for the flows.
+    pub method: String,
+    /// Relative tolerance of the flows (absolute: the model's rule).
+    pub rtol: f64,
+    /// Newton iterations allowed.
+    pub max_iterations: usize,
+    /// Return-map iterations before Newton when starting from the model's initial
+    /// state (a stable orbit attracts; they are skipped with a given guess).
+    pub settle: usize,
+}
+
+impl Default for ShootingOptions {
+    fn default() -> Self {
+        Self { method: "rodas5p".into(), rtol: 1e-10, max_iterations: 20, settle: 3 }
+    }
+}
+
+/// A periodic orbit and its stability.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicOrbit {
+    /// Period (s).
+    pub period: f64,
+    /// The state on the section at the model's initial time.
+    pub state: Vec<f64>,
+    /// Time stuck per period (s), from the located switches.
+    pub stick_time: f64,
+    /// Least sliding velocity over the orbit (located on the dense output).
+    pub v_min: f64,
+    /// Largest sliding velocity over the orbit.
+    pub v_max: f64,
+    /// Floquet multipliers `[re, im]`, largest modulus first.
+    pub multipliers: Vec<[f64; 2]>,
+    /// Index in `multipliers` of the trivial multiplier (the one nearest 1).
+    pub trivial: usize,
+    /// `|S w − w| / |w|` for the flow direction `w`: how exactly 1 is a multiplier.
+    pub trivial_residual: f64,
+    /// Multipliers of modulus below 1e-8: one per stick phase of the cycle.
+    pub zero_multipliers: usize,
+    /// Largest modulus of the non-trivial multipliers (below 1: stable).
+    pub multiplier_max: f64,
+    /// Scaled residual `max |P(z) − z| / (|z| + scale)` of each Newton iterate, the last at the result.
+    pub newton: Vec<f64>,
+    /// The monodromy matrix `S(T)`.
+    pub monodromy: DenseMatrix,
+    /// The return map's Jacobian `DP` at the orbit.
+    pub return_jacobian: DenseMatrix,
+}
+
+impl PeriodicOrbit {
+    /// Whether every non-trivial multiplier lies inside the unit circle.
+    #[must_use]
+    pub fn stable(&self) -> bool {
+        self.multiplier_max < 1.0
+    }
+
+    /// Half the peak-to-peak range of the sliding velocity.
+    #[must_use]
+    pub fn amplitude(&self) -> f64 {
+        0.5 * (self.v_max - self.v_min)
+    }
+}
+
+/// One flow from `z` (at the model's initial time) to the section; the model's
+/// frame (drift, scales) with it.
+pub(crate) fn section_flow(
+    spec: &ModelSpec,
+    z: &[f64],
+    min_time: f64,
+    t_max: f64,
+    opts: &ShootingOptions,
+) -> Result<(Frame, FlowDerivative<ContactMode>)> {
+    let (problem, frame) = Prepared::new(spec)?.split();
+    let t0 = frame.t0;
+    let section = frame.section(t0 + min_time);
+    let fl = flow_derivative(
+        &opts.method,
+        problem,
+        t0,
+        z,
+        t0 + t_max,
+        Some(section),
+        frame.scale.clone(),
+        &frame.options(opts.rtol),
+        &HybridOptions::default(),
+    )?;
+    Ok((frame, fl))
+}
+
+/// `P(z) − z` (the first `n`) of a section flow, in the frame `y − t d`.
+fn residual(frame: &Frame, fl: &FlowDerivative<ContactMode>, z: &[f64]) -> Vec<f64> {
+    let tau = fl.t - frame.t0;
+    fl.y.iter().zip(z).zip(&frame.drift).map(|((y, z), d)| y - tau * d - z).collect()
+}
+
+/// Computes the periodic orbit near `guess` (a state on or near the section at
+/// the model's initial time), or, without a guess, the orbit the motion from the
+/// model's initial state settles onto after `opts.settle` returns. `period_hint`
+/// bounds each flow's search for the section (ten times it; without a hint the
+/// model's end time).
+///
+/// # Errors
+/// A model this layer does not handle, a flow that fails or does not reach the
+/// section, a singular Newton matrix (a multiplier at 1: a fold), or no
+/// convergence within `opts.max_iterations`.
+pub fn periodic_orbit(
+    spec: &ModelSpec,
+    guess: Option<&[f64]>,
+    period_hint: Option<f64>,
+    opts: &ShootingOptions,
+) -> Result<PeriodicOrbit> {
+    let prep0 = Prepared::new(spec)?;
+    let n = prep0.inst.y0.len();
+    let mut t_max = period_hint.map_or(prep0.inst.t_end - prep0.inst.t0, |p| 10.0 * p);
+    if !(t_max.is_finite() && t_max > 0.0) {
+        return Err(OrbitError::InvalidInput(format!("period hint must be positive and finite (got {t_max:e})")));
+    }
+    let mut min_time = period_hint.map_or(0.0, |p| 0.25 * p);
+    let mut z = match guess {
+        Some(g) if g.len() == n && g.iter().all(|v| v.is_finite()) => g.to_vec(),
+        Some(g) => {
+            return Err(OrbitError::InvalidInput(format!(
+                "guess has {} components (finite) where the model has {n}",
+                g.len()
+            )))
+        }
+        None => {
+            let mut z = prep0.inst.y0.clone();
+            for _ in 0..=opts.settle {
+                let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts)?;
+                let tau = fl.t - frame.t0;
+                z = fl.y.iter().zip(&frame.drift).map(|(y, d)| y - tau * d).collect();
+                (t_max, min_time) = (10.0 * tau, 0.25 * tau);
+            }
+            z
+        }
+    };
+    let mut newton = Vec::new();
+    let mut lu = Lu::new(n);
+    for _ in 0..=opts.max_iterations {
+        let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts)?;
+        let r = residual(&frame, &fl, &z);
+        let res = frame.scaled_norm(&r, &z);
+        newton.push(res);
+        let dp = fl.return_map_jacobian(&frame.drift);
+        let period = fl.t - frame.t0;
+        (t_max, min_time) = (10.0 * period, 0.25 * period);
+        if res <= 10.0 * opts.rtol || (newton.len() > 2 && res >= newton[newton.len() - 2] && res <= 1e3 * opts.rtol) {
+            return finish(spec, &frame, fl, z, dp, newton, opts);
+        }
+        let a = lu.matrix_mut();
+        a.as_mut_slice().copy_from_slice(dp.as_slice());
+        for i in 0..n {
+            a[(i, i)] -= 1.0;
+        }
+        lu.factor().map_err(|_| {
+            OrbitError::Unsupported(
+                "Newton matrix DP - I is singular (a multiplier at 1: the orbit is at a fold)".into(),
+            )
+        })?;
+        let mut delta = r;
+        lu.solve_in_place(&mut delta);
+        for (zi, di) in z.iter_mut().zip(&delta) {
+            *zi -= di;
+        }
+    }
+    Err(OrbitError::NoConvergence { iterations: opts.max_iterations, residuals: newton })
+}
+
+/// Multipliers, stick time and velocity range of the converged orbit through `z`.
+fn finish(
+    spec: &ModelSpec,
+    frame: &Frame,
+    fl: FlowDerivative<ContactMode>,
+    z: Vec<f64>,
+    return_jacobian: DenseMatrix,
+    newton: Vec<f64>,
+    opts: &ShootingOptions,
+) -> Result<PeriodicOrbit> {
+    let n = z.len();
+    let t0 = frame.t0;
+    let period = fl.t - t0;
+    let monodromy = fl.jacobian;
+    let multipliers = {
+        let mut m = eigenvalues(&monodromy)?;
+        m.sort_by(|a, b| b[0].hypot(b[1]).total_cmp(&a[0].hypot(a[1])));
+        m
+    };
+    let trivial = (0..n)
+        .min_by(|&a, &b| {
+            let d = |k: usize| (multipliers[k][0] - 1.0).hypot(multipliers[k][1]);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap_or(0);
+    // The flow direction in the moving frame, f(t0, z) - d, should be fixed by S(T).
+    let mut model = spec.build()?;
+    let mut zz = z.clone();
+    model.problem.initialize(t0, &mut zz)?;
+    let mut w = vec![0.0; n];
+    model.problem.rhs(t0, &zz, &mut w);
+    for (wi, d) in w.iter_mut().zip(&frame.drift) {
+        *wi -= d;
+    }
+    let mut sw = vec![0.0; n];
+    monodromy.mul_vec(&w, &mut sw);
+    let wn = frame.scaled_norm(&w, &vec![0.0; n]);
+    let diff: Vec<f64> = sw.iter().zip(&w).map(|(a, b)| a - b).collect();
+    let trivial_residual = frame.scaled_norm(&diff, &vec![0.0; n]) / wn;
+    let modulus = |m: &[f64; 2]| m[0].hypot(m[1]);
+    let zero_multipliers = multipliers.iter().filter(|m| modulus(m) < 1e-8).count();
+    let multiplier_max =
+        multipliers.iter().enumerate().filter(|(k, _)| *k != trivial).map(|(_, m)| modulus(m)).fold(0.0, f64::max);
+    // The orbit's figures, located on the dense output of a plain run over one period.
+    let mut inst = spec.build()?;
+    let opts_run = inst.default_options(opts.rtol);
+    inst.y0.clone_from(&z);
+    inst.t_end = t0 + period;
+    let run = run_model(inst, &opts.method, opts_run, &[], false).map_err(|e| match e {
+        crate::run::RunError::Setup(s) | crate::run::RunError::Solver { source: s, .. } => OrbitError::Solver(s),
+    })?;
+    let (v_min, v_max) = run
+        .observed
+        .velocity_range(t0, t0 + period)
+        .ok_or_else(|| OrbitError::Unsupported("no sliding velocity recorded".into()))?;
+    let stick_time = run.observed.time_in(ContactMode::Stick, t0, t0 + period);
+    Ok(PeriodicOrbit {
+        period,
+        state: z,
+        stick_time,
+        v_min,
+        v_max,
+        multipliers,
+        trivial,
+        trivial_residual,
+        zero_multipliers,
+        multiplier_max,
+        newton,
+        monodromy,
+        return_jacobian,
+    })
+}

@@ -1,0 +1,184 @@
+//! Periodic orbits, flow sensitivities and steady-sliding stability (issue 13),
+//! against closed forms, finite differences of the flow and long simulations.
+
+use stickslip_models::belt::coulomb_cycle;
+use stickslip_models::contact::cycle_summary;
+use stickslip_models::orbits::equilibrium::{locate_stability_change, steady_sliding};
+use stickslip_models::orbits::shooting::{periodic_orbit, ShootingOptions};
+use stickslip_models::orbits::ModelSpec;
+use stickslip_models::run_model;
+use stickslip_solvers::{flow_derivative, DenseMatrix, HybridOptions};
+
+fn spec(name: &str, kv: &[(&str, &str)]) -> ModelSpec {
+    let s: Vec<(String, String)> = kv.iter().map(|(k, v)| ((*k).to_string(), (*v).to_string())).collect();
+    ModelSpec::new(name, &s)
+}
+
+/// The fixed-time flow `z ↦ y(t)` and its derivative from the variational layer.
+fn flow(s: &ModelSpec, method: &str, z: &[f64], t: f64, rtol: f64) -> (Vec<f64>, DenseMatrix) {
+    let inst = s.build().unwrap();
+    let opts = inst.default_options(rtol);
+    let fl = flow_derivative(
+        method,
+        inst.problem,
+        inst.t0,
+        z,
+        t,
+        None,
+        inst.atol_scale.clone(),
+        &opts,
+        &HybridOptions::default(),
+    )
+    .unwrap();
+    (fl.y, fl.jacobian)
+}
+
+/// Largest difference between the variational `∂y(t)/∂y0` and central differences
+/// of the flow (radau5 at rtol 1e-12: its flow is smooth in the initial state to
+/// that level; steps `1e-5` of each component's scale, small against the orbit), relative to
+/// `max(|entry|, scale_i / scale_j)`.
+fn worst_fd_mismatch(s: &ModelSpec, z: &[f64], t: f64) -> f64 {
+    let scale = s.build().unwrap().atol_scale;
+    let (_, jac) = flow(s, "rodas5p", z, t, 1e-12);
+    let mut worst: f64 = 0.0;
+    for j in 0..z.len() {
+        let h = 1e-5 * scale[j];
+        let shifted = |sign: f64| {
+            let mut zz = z.to_vec();
+            zz[j] += sign * h;
+            flow(s, "radau5", &zz, t, 1e-12).0
+        };
+        let (p, m) = (shifted(1.0), shifted(-1.0));
+        for i in 0..z.len() {
+            let fd = (p[i] - m[i]) / (2.0 * h);
+            worst = worst.max((fd - jac[(i, j)]).abs() / fd.abs().max(scale[i] / scale[j]));
+        }
+    }
+    worst
+}
+
+/// The undamped Coulomb belt: the shooting orbit has the closed-form period
+/// `slip + stick` and stick time of `coulomb_cycle` (docs/model.md), its
+/// velocity range `[-A ω, vdr]`, and multipliers exactly `{1, 0}`: the trivial one
+/// and the one stick wipes out (a one-degree-of-freedom stick–slip cycle forgets
+/// its initial state in stick).
+#[test]
+fn coulomb_belt_orbit_matches_the_closed_form() {
+    let b = spec("belt", &[]);
+    let o = periodic_orbit(&b, None, None, &ShootingOptions::default()).unwrap();
+    // Defaults of the belt model: m 1, k 100, fs 2, fk 1, vdr 0.05.
+    let c = coulomb_cycle(1.0, 100.0, 0.05, 2.0, 1.0);
+    assert!((o.period / (c.slip + c.stick) - 1.0).abs() < 1e-9, "period {} vs {}", o.period, c.slip + c.stick);
+    assert!((o.stick_time / c.stick - 1.0).abs() < 1e-9, "stick {} vs {}", o.stick_time, c.stick);
+    assert!((o.v_min + c.amplitude * 10.0).abs() < 1e-9 && (o.v_max - 0.05).abs() < 1e-12, "{} {}", o.v_min, o.v_max);
+    assert!((o.multipliers[0][0] - 1.0).abs() < 1e-9 && o.multipliers[0][1] == 0.0, "{:?}", o.multipliers);
+    assert!(o.multipliers[1][0].hypot(o.multipliers[1][1]) < 1e-12 && o.zero_multipliers == 1);
+    assert!(o.stable() && o.trivial == 0 && o.trivial_residual < 1e-9);
+}
+
+/// Flow-map derivatives of the grinder (phase I, falling law, defaults) through
+/// its stick and slip switches agree with central differences of the flow to
+/// 1e-6; so does the belt's (falling law, whose slip field is nonlinear).
+#[test]
+fn flow_derivatives_agree_with_finite_differences() {
+    let g = spec("grinder", &[]);
+    let o = periodic_orbit(&g, None, None, &ShootingOptions::default()).unwrap();
+    for frac in [0.3, 1.0] {
+        let e = worst_fd_mismatch(&g, &o.state, frac * o.period);
+        assert!(e < 1e-6, "grinder at {frac} T: {e:e}");
+    }
+    let b = spec("belt", &[("friction", "falling"), ("c", "0.5")]);
+    let ob = periodic_orbit(&b, None, None, &ShootingOptions::default()).unwrap();
+    assert!(ob.stick_time > 0.0);
+    let e = worst_fd_mismatch(&b, &ob.state, ob.period);
+    assert!(e < 1e-6, "belt: {e:e}");
+}
+
+/// The grinder's stick–slip orbit at the defaults (v0 = 1 mm/s, below the
+/// critical velocity): Newton from a perturbed start converges quadratically;
+/// the period equals the long-run period of a plain simulation (rodas5p rtol
+/// 1e-12, 3 s ≈ 120 cycles, cycle located on the dense output) to 1e-9; the
+/// multipliers are the trivial 1, the stick's zero, the stiff chuck mode's
+/// numerical zero (exp(-5e6 T)) and one stable multiplier, and `S w = w` for the
+/// flow direction `w`.
+#[test]
+fn grinder_orbit_converges_quadratically_and_matches_the_long_run() {
+    let g = spec("grinder", &[]);
+    let opts = ShootingOptions::default();
+    let o = periodic_orbit(&g, None, None, &opts).unwrap();
+    let mut guess = o.state.clone();
+    guess[0] *= 1.01;
+    guess[3] *= 0.99;
+    let p = periodic_orbit(&g, Some(&guess), Some(o.period), &opts).unwrap();
+    let r = &p.newton;
+    assert!(r.len() >= 3, "{r:?}");
+    for k in 1..r.len() {
+        if r[k] > 1e3 * opts.rtol {
+            // Quadratic: each residual below a modest multiple of the previous one squared.
+            assert!(r[k] < 100.0 * r[k - 1] * r[k - 1], "not quadratic: {r:?}");
+        }
+    }
+    // Both stop at a residual of 10 rtol = 1e-9 (scaled state units).
+    assert!((p.period / o.period - 1.0).abs() < 1e-9, "{} vs {}", p.period, o.period);
+    let mut inst = g.build().unwrap();
+    inst.t_end = 3.0;
+    let run_opts = inst.default_options(1e-12);
+    let run = run_model(inst, "rodas5p", run_opts, &[], false).unwrap();
+    let long = cycle_summary(&run.observed).unwrap();
+    assert!((long.period / o.period - 1.0).abs() < 1e-9, "{} vs {}", long.period, o.period);
+    assert!((long.stick_time / o.stick_time - 1.0).abs() < 1e-8);
+    let m = &o.multipliers;
+    assert!((m[o.trivial][0] - 1.0).abs() < 1e-7 && o.trivial_residual < 1e-7, "{m:?}");
+    assert_eq!(o.zero_multipliers, 2, "{m:?}");
+    assert!(o.stable() && o.multiplier_max > 1e-3 && o.multiplier_max < 1.0);
+}
+
+/// Steady sliding of the full phase-I model loses stability at a Hopf point. The
+/// reference is independent of the eigenvalue solver: the Routh–Hurwitz condition
+/// `a1 a2 a3 − a0 a3² − a1² a4 = 0` on the characteristic quartic of
+/// `M s² + C s + K` (two masses; `C` includes the friction slope `S'(v0)`),
+/// solved by bisection here. The one-degree-of-freedom formula of
+/// docs/results.md (1.594 mm/s) must be close but is not the reference.
+#[test]
+fn hopf_point_matches_routh_hurwitz() {
+    let g = spec("grinder", &[]);
+    let h = locate_stability_change(&g, "v0", 1e-4, 4e-3, 20).unwrap().unwrap();
+    assert!(h.hopf && h.frequency > 0.0);
+    let num = |k: &str| g.number(k).unwrap();
+    let (m1, m2, c1, c2, k1, k2) = (num("m1"), num("m2"), num("c1"), num("c2"), num("k1"), num("k2"));
+    let ab = num("fric_a") * num("fric_b") * 1e3;
+    let f0 = num("f0");
+    let hurwitz = |v: f64| {
+        let ceq = c1 + c2 - f0 * ab / (1.0 + ab * v).powi(2);
+        let a0 = m1 * m2;
+        let a1 = m1 * c2 + m2 * ceq;
+        let a2 = m1 * k2 + ceq * c2 + m2 * (k1 + k2) - c2 * c2;
+        let a3 = ceq * k2 + c2 * (k1 + k2) - 2.0 * c2 * k2;
+        let a4 = k1 * k2;
+        a1 * a2 * a3 - a0 * a3 * a3 - a1 * a1 * a4
+    };
+    let (mut lo, mut hi) = (1e-4, 4e-3);
+    assert!(hurwitz(lo) * hurwitz(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if hurwitz(mid) * hurwitz(lo) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!((h.value / lo - 1.0).abs() < 1e-10, "{} vs Routh-Hurwitz {lo}", h.value);
+    assert!((h.value - 1.594e-3).abs() < 1e-5);
+    // Stable above, unstable below.
+    assert!(steady_sliding(&g.with("v0", 1.1 * h.value)).unwrap().leading_real_part() < 0.0);
+    assert!(steady_sliding(&g.with("v0", 0.9 * h.value)).unwrap().leading_real_part() > 0.0);
+}
+
+/// Models the layer cannot treat are refused with a reason, not approximated.
+#[test]
+fn unsupported_models_are_refused() {
+    for (name, kv) in [("grinder", vec![("phase", "2")]), ("grinder", vec![("friction", "paper")]), ("hires", vec![])] {
+        let e = periodic_orbit(&spec(name, &kv), None, None, &ShootingOptions::default()).unwrap_err();
+        assert!(matches!(e, stickslip_models::orbits::OrbitError::Unsupported(_)), "{name} {kv:?}: {e}");
+    }
+}
