@@ -36,6 +36,9 @@ pub enum Command {
     WorkPrecision(WorkPrecisionArgs),
     /// Sweep the feed velocity v0 and classify steady sliding against stick-slip.
     CriticalVelocity(CriticalVelocityArgs),
+    /// Compute a periodic orbit by Newton shooting, with its Floquet multipliers and
+    /// the steady sliding it surrounds.
+    PeriodicOrbit(PeriodicOrbitArgs),
 }
 
 /// `paper-repro list`.
@@ -82,6 +85,10 @@ pub struct SimulateArgs {
     /// Limit on attempted steps (extra to the contract; exceeding it is a solver failure, exit 1).
     #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = integer)]
     pub max_steps: Option<i64>,
+    /// Initial state `v1,v2,...` in the order of the model's state names (default:
+    /// the model's own), e.g. a point of an orbit from `periodic-orbit`.
+    #[arg(long, value_name = "V1,V2,...", allow_hyphen_values = true)]
+    pub y0: Option<String>,
     /// Solver options.
     #[command(flatten)]
     pub solver: SolverArgs,
@@ -184,4 +191,31 @@ pub struct CriticalVelocityArgs {
     /// (extra to the contract).
     #[arg(long)]
     pub no_timing: bool,
+}
+
+/// `paper-repro periodic-orbit`.
+#[derive(Debug, Args)]
+pub struct PeriodicOrbitArgs {
+    /// Model name (a stick-slip model with steady sliding: grinder phase 1, belt).
+    #[arg(long, value_name = "M", value_parser = name)]
+    pub model: String,
+    /// Model parameter `key=value` (SI units); may be repeated.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Method of the flows (default: rodas5p).
+    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
+    pub method: String,
+    /// Relative tolerance of the flows (1e-14 to 1e-4; atol by the model's rule).
+    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
+    pub rtol: f64,
+    /// Initial guess `v1,v2,...` on or near the section (default: settle onto the
+    /// orbit from the model's initial state).
+    #[arg(long, value_name = "V1,V2,...", allow_hyphen_values = true)]
+    pub guess: Option<String>,
+    /// Newton iterations allowed (1 to 100).
+    #[arg(long, value_name = "N", default_value_t = 20, allow_hyphen_values = true, value_parser = integer)]
+    pub max_iterations: i64,
+    /// Print one JSON object on stdout instead of a summary.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -42,6 +42,10 @@ pub enum CliError {
         /// Time the stepper had reached (used when the error does not say it).
         t_reached: f64,
     },
+    /// A computation on top of the integrations failed (a Newton iteration that
+    /// does not converge, a continuation that cannot go on).
+    #[error("{0}")]
+    Analysis(String),
     /// Output could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Io {
@@ -72,7 +76,7 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             Self::Usage(_) | Self::BadValue(_) | Self::Model(_) | Self::Setup(_) => EXIT_BAD_INPUT,
-            Self::Solver { .. } | Self::Io { .. } | Self::Stdout(_) | Self::Json(_) => EXIT_FAILURE,
+            Self::Solver { .. } | Self::Analysis(_) | Self::Io { .. } | Self::Stdout(_) | Self::Json(_) => EXIT_FAILURE,
         }
     }
 

@@ -9,6 +9,7 @@ mod critical;
 mod exit;
 mod figures;
 mod list;
+mod orbit;
 mod output;
 mod plot;
 mod runner;
@@ -39,6 +40,7 @@ fn main() -> ExitCode {
         cli::Command::Figures(a) => studies::figures(a),
         cli::Command::WorkPrecision(a) => studies::work_precision(a),
         cli::Command::CriticalVelocity(a) => studies::critical_velocity(a),
+        cli::Command::PeriodicOrbit(a) => orbit::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

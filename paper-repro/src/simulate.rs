@@ -4,7 +4,7 @@ use crate::cli::SimulateArgs;
 use crate::exit::{bad, CliError};
 use crate::output::{fmt_num, print_json, AtolOut, CsvOut, EventOut, Parameters, SimulateReport, StatsOut, SummaryOut};
 use crate::runner::{self, Grid};
-use crate::settings::{check_max_steps, check_samples, check_t_end, parse_settings, solver_options};
+use crate::settings::{check_max_steps, check_samples, check_t_end, parse_settings, parse_state, solver_options};
 use std::path::Path;
 use stickslip_models::contact::cycle_summary;
 use stickslip_models::{build_model, model_params, ContactMode, ParamValue};
@@ -30,8 +30,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         }
         settings.push((T_END_KEY.to_string(), fmt_num(t)));
     }
-    let inst = build_model(&args.model, &settings)?;
+    let mut inst = build_model(&args.model, &settings)?;
     check_t_end(inst.t_end, inst.t0)?;
+    if let Some(raw) = &args.y0 {
+        inst.y0 = parse_state("--y0", raw, &inst.state_names)?;
+        // A reference holds for the model's own initial state only.
+        inst.reference = None;
+    }
     let mut opts = solver_options(args.rtol, args.atol, &args.solver, &inst)?;
     if let Some(n) = args.max_steps {
         opts.max_steps = check_max_steps(n)?;

@@ -37,6 +37,10 @@ pub enum OrbitError {
     /// An integration failed (with the time it reached).
     #[error(transparent)]
     Solver(#[from] SolverError),
+    /// What Newton converged to is not a periodic orbit: the motion collapsed onto
+    /// steady sliding, or the monodromy does not fix the flow direction.
+    #[error("{0}")]
+    NotAnOrbit(String),
     /// Newton's iteration did not converge.
     #[error("Newton's iteration did not converge in {iterations} iterations (scaled residuals {residuals:?})")]
     NoConvergence {

@@ -244,6 +244,22 @@ fn finish(
         .velocity_range(t0, t0 + period)
         .ok_or_else(|| OrbitError::Unsupported("no sliding velocity recorded".into()))?;
     let stick_time = run.observed.time_in(ContactMode::Stick, t0, t0 + period);
+    // A cycle of zero amplitude is steady sliding seen through the section (its
+    // velocity stays on the level, crossing it at noise level): no orbit.
+    let v_scale = frame.steady_velocity().abs().max(frame.scale[frame.body.velocity]);
+    if v_max - v_min <= 1e3 * opts.rtol * v_scale {
+        return Err(OrbitError::NotAnOrbit(format!(
+            "the motion settled onto steady sliding (velocity range {:e} m/s): no periodic orbit from this start",
+            v_max - v_min
+        )));
+    }
+    if trivial_residual > 1e-4 {
+        return Err(OrbitError::NotAnOrbit(format!(
+            "the monodromy does not fix the flow direction (residual {trivial_residual:e}): the flows are too \
+             inaccurate at rtol {:e}",
+            opts.rtol
+        )));
+    }
     Ok(PeriodicOrbit {
         period,
         state: z,
