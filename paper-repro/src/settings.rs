@@ -186,6 +186,28 @@ pub fn parse_sweep(what: &str, s: &str) -> Result<Sweep, CliError> {
     Ok(Sweep { from, to, n })
 }
 
+/// A state `v1,v2,...` given with `flag` for a model with the components `names`:
+/// as many finite numbers as there are names.
+///
+/// # Errors
+/// [`CliError::BadValue`] naming the flag.
+pub fn parse_state(flag: &str, raw: &str, names: &[String]) -> Result<Vec<f64>, CliError> {
+    let values: Vec<f64> =
+        raw.split(',').map(|v| number(v).map_err(|e| bad(format!("{flag}: {e}")))).collect::<Result<_, _>>()?;
+    if values.len() != names.len() {
+        return Err(bad(format!(
+            "{flag} has {} values; the model's state has {} ({})",
+            values.len(),
+            names.len(),
+            names.join(",")
+        )));
+    }
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(bad(format!("{flag}: {} = {} is not finite", names[k], values[k])));
+    }
+    Ok(values)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,26 +272,4 @@ mod tests {
             assert!(parse_sweep("--v0", bad).is_err(), "{bad}");
         }
     }
-}
-
-/// A state `v1,v2,...` given with `flag` for a model with the components `names`:
-/// as many finite numbers as there are names.
-///
-/// # Errors
-/// [`CliError::BadValue`] naming the flag.
-pub fn parse_state(flag: &str, raw: &str, names: &[String]) -> Result<Vec<f64>, CliError> {
-    let values: Vec<f64> =
-        raw.split(',').map(|v| number(v).map_err(|e| bad(format!("{flag}: {e}")))).collect::<Result<_, _>>()?;
-    if values.len() != names.len() {
-        return Err(bad(format!(
-            "{flag} has {} values; the model's state has {} ({})",
-            values.len(),
-            names.len(),
-            names.join(",")
-        )));
-    }
-    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-        return Err(bad(format!("{flag}: {} = {} is not finite", names[k], values[k])));
-    }
-    Ok(values)
 }
