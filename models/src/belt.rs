@@ -162,7 +162,7 @@ impl EnergyAccount for Belt {
 
 impl Model for Belt {
     fn sliding_body(&self) -> Option<SlidingBody> {
-        Some(SlidingBody { position: 0, velocity: 1 })
+        Some(SlidingBody { position: 0, velocity: 1, surface_speed: self.vdr })
     }
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         Some(self)

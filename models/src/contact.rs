@@ -115,12 +115,15 @@ impl<P: OdeProblem> HybridSystem for Smooth<P> {
 
 /// The state components of a model's sliding body (the grinder's table, the
 /// block on the belt).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlidingBody {
     /// Index of its position.
     pub position: usize,
-    /// Index of its velocity (the sliding velocity, relative to the slideway).
+    /// Index of its velocity.
     pub velocity: usize,
+    /// Speed of the surface it slides on: it sticks when its velocity equals this
+    /// (zero for the grinder's fixed slideway, the belt speed for the belt).
+    pub surface_speed: f64,
 }
 
 /// A model of the catalog: a hybrid system with contact modes that says what it
@@ -244,7 +247,7 @@ mod tests {
         maxima.push(1.3, &[0.1, 5.0]);
         maxima.push(2.3, &[0.6, 4.0]);
         Observed {
-            body: Some(SlidingBody { position: 0, velocity: 1 }),
+            body: Some(SlidingBody { position: 0, velocity: 1, surface_speed: 0.0 }),
             t0: 0.0,
             y0: vec![0.0, 0.0],
             mode0: Stick,

@@ -146,7 +146,7 @@ mod tests {
             cr.push(t, &[v0 * t, 0.0]);
         }
         Observed {
-            body: Some(SlidingBody { position: 0, velocity: 1 }),
+            body: Some(SlidingBody { position: 0, velocity: 1, surface_speed: 0.0 }),
             t0: 0.0,
             y0: vec![0.0, v0],
             mode0: ContactMode::Smooth,

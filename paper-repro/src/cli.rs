@@ -39,6 +39,9 @@ pub enum Command {
     /// Compute a periodic orbit by Newton shooting, with its Floquet multipliers and
     /// the steady sliding it surrounds.
     PeriodicOrbit(PeriodicOrbitArgs),
+    /// Continue the branch of periodic orbits in one parameter; locate Hopf,
+    /// grazing and fold; write branch.csv, summary.json and a diagram.
+    Bifurcation(BifurcationArgs),
 }
 
 /// `paper-repro list`.
@@ -218,4 +221,39 @@ pub struct PeriodicOrbitArgs {
     /// Print one JSON object on stdout instead of a summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `paper-repro bifurcation`.
+#[derive(Debug, Args)]
+pub struct BifurcationArgs {
+    /// The continuation parameter (a number key of the model, e.g. v0 or f0).
+    #[arg(long, value_name = "KEY", value_parser = name)]
+    pub param: String,
+    /// Start of the interval: the branch starts from the orbit the motion settles onto here.
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
+    pub from: f64,
+    /// Other end of the interval.
+    #[arg(long, value_name = "B", allow_hyphen_values = true, value_parser = number)]
+    pub to: f64,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Model name (default: grinder).
+    #[arg(long, value_name = "M", default_value = "grinder", value_parser = name)]
+    pub model: String,
+    /// Model parameter `key=value` (SI units); may be repeated.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Method of the flows (default: rodas5p).
+    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
+    pub method: String,
+    /// Relative tolerance of the flows (1e-14 to 1e-4).
+    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
+    pub rtol: f64,
+    /// Limit on branch points (2 to 10000).
+    #[arg(long, value_name = "N", default_value_t = 400, allow_hyphen_values = true, value_parser = integer)]
+    pub max_points: i64,
+    /// Leave wall times out of summary.json (null), for byte-reproducible output.
+    #[arg(long)]
+    pub no_timing: bool,
 }

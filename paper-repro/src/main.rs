@@ -4,6 +4,7 @@
 //! 1 for a failed run; every error is one `error:` line on stderr. A standard
 //! output closed by its reader ends the command quietly with status 0.
 
+mod bifurcation;
 mod cli;
 mod critical;
 mod exit;
@@ -41,6 +42,7 @@ fn main() -> ExitCode {
         cli::Command::WorkPrecision(a) => studies::work_precision(a),
         cli::Command::CriticalVelocity(a) => studies::critical_velocity(a),
         cli::Command::PeriodicOrbit(a) => orbit::run(a),
+        cli::Command::Bifurcation(a) => bifurcation::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

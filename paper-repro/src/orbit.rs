@@ -135,7 +135,7 @@ fn orbit_out(o: &PeriodicOrbit) -> OrbitOut<'_> {
 }
 
 /// The flows' relative tolerance: 1e-14 to 1e-4 (shooting needs accurate flows).
-fn check_rtol(rtol: f64) -> Result<(), CliError> {
+pub(crate) fn check_rtol(rtol: f64) -> Result<(), CliError> {
     Options::check_rtol(rtol).map_err(CliError::Setup)?;
     if !(1e-14..=1e-4).contains(&rtol) {
         return Err(bad(format!("--rtol must be between 1e-14 and 1e-4 for shooting, got {}", fmt_num(rtol))));

@@ -510,7 +510,7 @@ impl EnergyAccount for GrinderHybrid {
 
 impl Model for GrinderHybrid {
     fn sliding_body(&self) -> Option<SlidingBody> {
-        Some(SlidingBody { position: 0, velocity: 1 })
+        Some(SlidingBody { position: 0, velocity: 1, surface_speed: 0.0 })
     }
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         Some(self)

@@ -21,6 +21,8 @@ pub struct Equilibrium {
     pub eigenvalues: Vec<[f64; 2]>,
     /// `max_i |f_i − d_i| / scale_i` at the solution.
     pub residual: f64,
+    /// The linearisation there.
+    pub jacobian: DenseMatrix,
 }
 
 impl Equilibrium {
@@ -67,7 +69,7 @@ pub fn steady_sliding(spec: &ModelSpec) -> Result<Equilibrium> {
             if v.is_nan() || v * prep.steady_velocity() < 0.0 {
                 return Err(OrbitError::Unsupported(format!("steady sliding not found (sliding velocity {v:e})")));
             }
-            return Ok(Equilibrium { state: r, eigenvalues: eigenvalues(&jac)?, residual });
+            return Ok(Equilibrium { state: r, eigenvalues: eigenvalues(&jac)?, residual, jacobian: jac });
         }
     }
     Err(OrbitError::NoConvergence { iterations: residuals.len(), residuals })
@@ -160,4 +162,61 @@ pub fn locate_stability_change(
         (a, la) = (b, lb);
     }
     Ok(None)
+}
+
+/// The displacement from steady sliding, on the section (the sliding velocity
+/// `velocity` at its steady value and falling), of the small orbit born where the
+/// leading complex pair `α ± iω` crosses: with `w` its eigenvector for `+iω`, the
+/// linear motion `Re(w e^{iθ})` is on the section at `e^{iθ} = i conj(w_v)/|w_v|`.
+/// Scaled per unit amplitude of the sliding velocity (divided by `|w_v|`). `None`
+/// without a complex leading pair.
+///
+/// # Errors
+/// The eigenvalue solver failing.
+pub fn hopf_direction(eq: &Equilibrium, velocity: usize) -> Result<Option<Vec<f64>>> {
+    let a = &eq.jacobian;
+    let n = a.nrows();
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let e = m.eigen().map_err(|e| OrbitError::Unsupported(format!("eigen decomposition failed: {e:?}")))?;
+    let s = e.S();
+    let Some(k) = (0..n).filter(|&k| s[k].im > 0.0).max_by(|&a, &b| s[a].re.total_cmp(&s[b].re)) else {
+        return Ok(None);
+    };
+    let u = e.U();
+    let wv = u[(velocity, k)];
+    let r = wv.re.hypot(wv.im);
+    if r == 0.0 {
+        return Ok(None);
+    }
+    let (cr, ci) = (wv.re / (r * r), -wv.im / (r * r));
+    // d_j = Re(i w_j c) / |w_v| = -Im(w_j c) / |w_v|.
+    Ok(Some((0..n).map(|j| -(u[(j, k)].re * ci + u[(j, k)].im * cr)).collect()))
+}
+
+/// Natural sizes of the state components for an oscillation of the sliding
+/// velocity of amplitude `v_scale` about steady sliding: `v_scale |w_i| / |w_v|`
+/// for the eigenvector `w` of the leading complex pair (a position's size is the
+/// velocity's over the frequency), floored at 1e-3 of the largest. `None` without
+/// a complex pair.
+///
+/// # Errors
+/// The eigenvalue solver failing.
+pub fn natural_scales(eq: &Equilibrium, velocity: usize, v_scale: f64) -> Result<Option<Vec<f64>>> {
+    let a = &eq.jacobian;
+    let n = a.nrows();
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let e = m.eigen().map_err(|e| OrbitError::Unsupported(format!("eigen decomposition failed: {e:?}")))?;
+    let s = e.S();
+    let Some(k) = (0..n).filter(|&k| s[k].im > 0.0).max_by(|&a, &b| s[a].re.total_cmp(&s[b].re)) else {
+        return Ok(None);
+    };
+    let u = e.U();
+    let modulus = |i: usize| u[(i, k)].re.hypot(u[(i, k)].im);
+    let wv = modulus(velocity);
+    if wv.is_nan() || wv <= 0.0 {
+        return Ok(None);
+    }
+    let raw: Vec<f64> = (0..n).map(|i| v_scale * modulus(i) / wv).collect();
+    let top = raw.iter().copied().fold(0.0, f64::max);
+    Ok(Some(raw.iter().map(|r| r.max(1e-3 * top)).collect()))
 }

@@ -13,6 +13,7 @@
 //! its steady value downwards, which every orbit around steady sliding crosses
 //! once per cycle, with or without sticking.
 
+pub mod continuation;
 pub mod equilibrium;
 pub mod shooting;
 

@@ -50,6 +50,10 @@ pub struct PeriodicOrbit {
     pub v_min: f64,
     /// Largest sliding velocity over the orbit.
     pub v_max: f64,
+    /// Test function of grazing: minus the stick time for an orbit that sticks,
+    /// else the least distance of the sliding velocity from the surface speed; it
+    /// passes through zero where the orbit first touches sticking.
+    pub grazing_margin: f64,
     /// Floquet multipliers `[re, im]`, largest modulus first.
     pub multipliers: Vec<[f64; 2]>,
     /// Index in `multipliers` of the trivial multiplier (the one nearest 1).
@@ -109,7 +113,7 @@ pub(crate) fn section_flow(
 }
 
 /// `P(z) − z` (the first `n`) of a section flow, in the frame `y − t d`.
-fn residual(frame: &Frame, fl: &FlowDerivative<ContactMode>, z: &[f64]) -> Vec<f64> {
+pub(crate) fn residual(frame: &Frame, fl: &FlowDerivative<ContactMode>, z: &[f64]) -> Vec<f64> {
     let tau = fl.t - frame.t0;
     fl.y.iter().zip(z).zip(&frame.drift).map(|((y, z), d)| y - tau * d - z).collect()
 }
@@ -189,7 +193,7 @@ pub fn periodic_orbit(
 }
 
 /// Multipliers, stick time and velocity range of the converged orbit through `z`.
-fn finish(
+pub(crate) fn finish(
     spec: &ModelSpec,
     frame: &Frame,
     fl: FlowDerivative<ContactMode>,
@@ -260,12 +264,21 @@ fn finish(
             opts.rtol
         )));
     }
+    let surface = frame.body.surface_speed;
+    let grazing_margin = if stick_time > 0.0 {
+        -stick_time
+    } else if (v_min - surface) * (v_max - surface) > 0.0 {
+        (v_min - surface).abs().min((v_max - surface).abs())
+    } else {
+        0.0
+    };
     Ok(PeriodicOrbit {
         period,
         state: z,
         stick_time,
         v_min,
         v_max,
+        grazing_margin,
         multipliers,
         trivial,
         trivial_residual,
@@ -274,5 +287,68 @@ fn finish(
         newton,
         monodromy,
         return_jacobian,
+    })
+}
+
+/// A forward run started on an orbit's section state: does the stick–slip persist?
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForwardCheck {
+    /// The parameter value of the run.
+    pub param: f64,
+    /// Length of the run (s).
+    pub duration: f64,
+    /// Fraction of the last 40 % of the run spent stuck.
+    pub stick_fraction: f64,
+    /// Half the peak-to-peak range of the sliding velocity over that window.
+    pub amplitude: f64,
+    /// Whether the body still sticks in that window.
+    pub persists: bool,
+}
+
+/// Runs the model with `key = value` from the section state `z` for `periods`
+/// times `period` with the shooting's method and tolerance, and reports whether
+/// it still sticks over the last 40 % of the run (the hysteresis test of a fold:
+/// started on the orbit, stick–slip persists just below the fold and dies out
+/// just above it).
+///
+/// # Errors
+/// A model that cannot be built at `value`, bad arguments, or a failed run.
+pub fn forward_check(
+    spec: &ModelSpec,
+    key: &str,
+    value: f64,
+    z: &[f64],
+    period: f64,
+    periods: f64,
+    opts: &ShootingOptions,
+) -> Result<ForwardCheck> {
+    let duration = periods * period;
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(OrbitError::InvalidInput(format!("forward run of {periods} periods of {period} s")));
+    }
+    let mut inst = spec.with(key, value).build()?;
+    if z.len() != inst.y0.len() {
+        return Err(OrbitError::InvalidInput(format!(
+            "state of {} components for a model of {}",
+            z.len(),
+            inst.y0.len()
+        )));
+    }
+    let t0 = inst.t0;
+    inst.y0 = z.to_vec();
+    inst.t_end = t0 + duration;
+    let run_opts = inst.default_options(opts.rtol);
+    let run = run_model(inst, &opts.method, run_opts, &[], false).map_err(|e| match e {
+        crate::run::RunError::Setup(s) | crate::run::RunError::Solver { source: s, .. } => OrbitError::Solver(s),
+    })?;
+    let (a, b) = (t0 + 0.6 * duration, t0 + duration);
+    let stuck = run.observed.time_in(ContactMode::Stick, a, b);
+    let (lo, hi) = run.observed.velocity_range(a, b).unwrap_or((0.0, 0.0));
+    Ok(ForwardCheck {
+        param: value,
+        duration,
+        stick_fraction: stuck / (b - a),
+        amplitude: 0.5 * (hi - lo),
+        persists: stuck > 0.0,
     })
 }
