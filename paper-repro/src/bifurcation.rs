@@ -49,7 +49,7 @@ struct SweepPoint {
 /// The hysteresis runs around the end of the stable branch.
 #[derive(Debug, Clone, Copy, Serialize)]
 struct Hysteresis {
-    /// The parameter where the stable stick–slip branch ends (last stable point).
+    /// Where the runs are centred: the fold, or (without one) the last stable orbit.
     stable_end: f64,
     below: ForwardOut,
     above: ForwardOut,
@@ -423,24 +423,6 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     let steady_velocity = stickslip_models::orbits::equilibrium::steady_sliding(&spec.with(&args.param, args.from))
         .map_or(0.0, |e| e.state[inst.problem.sliding_body().map_or(0, |b| b.velocity)]);
 
-    let hysteresis = match stable_end(&branch) {
-        Some(p) => {
-            let o = p.orbit.as_ref().expect("stable points have orbits");
-            let dp = HYSTERESIS_OFFSET * p.param.abs();
-            let toward_end = (args.to - args.from).signum();
-            let check = |value: f64| {
-                forward_check(&spec, &args.param, value, &o.state, o.period, HYSTERESIS_PERIODS, &shooting)
-                    .map(ForwardOut::from)
-            };
-            match (check(p.param - toward_end * dp), check(p.param + toward_end * dp)) {
-                (Ok(below), Ok(above)) => {
-                    Some(Hysteresis { stable_end: p.param, below, above, brackets: below.persists && !above.persists })
-                }
-                _ => None,
-            }
-        }
-        None => None,
-    };
     let all: Vec<&Branch> = std::iter::once(&branch).chain(from_hopf.as_ref()).collect();
     let first_of = |f: fn(&Branch) -> Option<f64>| all.iter().find_map(|b| f(b));
     let grazing_point = all
@@ -452,16 +434,39 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     // the stable stick-slip branch ends at a grazing of the branch from the Hopf
     // point (the two meet there: within 1e-4 relative).
     let smooth_fold = first_of(|b| b.fold);
-    let grazing_fold = match (hysteresis, from_hopf.as_ref().and_then(|b| b.grazing)) {
-        (Some(h), Some(g)) if (h.stable_end - g).abs() <= 1e-4 * g.abs() => Some(g),
+    let last_stable = stable_end(&branch).map(|p| p.param);
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs();
+    let grazing_fold = match (last_stable, from_hopf.as_ref().and_then(|b| b.grazing)) {
+        (Some(s), Some(g)) if near(s, g) => Some(g),
         _ => None,
     };
+    // A turn located by the tangent right at a grazing is the corner of a
+    // non-smooth fold too.
     let (fold, fold_kind) = match (smooth_fold, grazing_fold) {
+        (Some(f), _) if grazing.is_some_and(|g| near(f, g)) => (Some(f), Some("grazing")),
         (Some(f), _) => (Some(f), Some("smooth")),
         (None, Some(g)) => (Some(g), Some("grazing")),
         _ => (None, None),
     };
     let marks = Marks { hopf: first_of(|b| b.hopf), grazing, fold, period_doubling: first_of(|b| b.period_doubling) };
+    // Hysteresis runs from the last stable orbit, either side of the fold (or of
+    // that orbit, without a located fold).
+    let hysteresis = stable_end(&branch).and_then(|p| {
+        let o = p.orbit.as_ref().expect("stable points have orbits");
+        let anchor = fold.unwrap_or(p.param);
+        let dp = HYSTERESIS_OFFSET * anchor.abs();
+        let toward_end = (args.to - args.from).signum();
+        let check = |value: f64| {
+            forward_check(&spec, &args.param, value, &o.state, o.period, HYSTERESIS_PERIODS, &shooting)
+                .map(ForwardOut::from)
+        };
+        match (check(anchor - toward_end * dp), check(anchor + toward_end * dp)) {
+            (Ok(below), Ok(above)) => {
+                Some(Hysteresis { stable_end: anchor, below, above, brackets: below.persists && !above.persists })
+            }
+            _ => None,
+        }
+    });
     let (lo, hi) = (args.from.min(args.to), args.from.max(args.to));
     let sweep = if args.model == "grinder" && args.param == "v0" {
         let mut s = forward_sweep(&spec, lo, hi, &shooting);

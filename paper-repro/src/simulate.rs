@@ -36,6 +36,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         inst.y0 = parse_state("--y0", raw, &inst.state_names)?;
         // A reference holds for the model's own initial state only.
         inst.reference = None;
+        check_consistent(&mut inst)?;
     }
     let mut opts = solver_options(args.rtol, args.atol, &args.solver, &inst)?;
     if let Some(n) = args.max_steps {
@@ -91,6 +92,34 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     } else {
         print_human(&report, run.method, args.csv.as_deref().map(|p| (p, run.samples.len())))
     }
+}
+
+/// Refuses an initial state that violates a DAE's algebraic equations (after the
+/// model's own initialisation, which makes the grinder's `dae` state consistent):
+/// an integrator would jump off it silently. Residual `g_i` against the size of
+/// its terms, `sum_j |dg_i/dy_j| |y_j|`, at 1e-8.
+fn check_consistent(inst: &mut stickslip_models::ModelInstance) -> Result<(), CliError> {
+    let alg = inst.problem.algebraic_components();
+    if !alg.iter().any(|&a| a) {
+        return Ok(());
+    }
+    let n = inst.y0.len();
+    let mut y = inst.y0.clone();
+    inst.problem.initialize(inst.t0, &mut y).map_err(CliError::Setup)?;
+    let mut g = vec![0.0; n];
+    inst.problem.rhs(inst.t0, &y, &mut g);
+    let mut jac = stickslip_solvers::DenseMatrix::zeros(n, n);
+    let analytic = inst.problem.jacobian(inst.t0, &y, &mut jac);
+    for i in (0..n).filter(|&i| alg[i]) {
+        let size: f64 = if analytic { (0..n).map(|j| (jac[(i, j)] * y[j]).abs()).sum() } else { 1.0 };
+        if g[i].is_nan() || g[i].abs() > 1e-8 * size.max(f64::MIN_POSITIVE) {
+            return Err(bad(format!(
+                "--y0 is not consistent with the algebraic equation of {} (residual {:e}); a DAE needs a consistent initial state",
+                inst.state_names[i], g[i]
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn print_human(

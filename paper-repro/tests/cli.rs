@@ -651,3 +651,117 @@ fn stale_staging_directories_of_dead_runs_are_removed() {
         assert_eq!(entries(&dir), vec![".paper-repro-staging-not-a-pid", "x.csv"]);
     }
 }
+
+/// `periodic-orbit --json` on the undamped Coulomb belt: the orbit's period and
+/// stick time are the closed form of docs/model.md (`coulomb_cycle` at the
+/// defaults m 1, k 100, fs 2, fk 1, vdr 0.05: stick 2 (fs - fk)/(k vdr) = 0.4 s,
+/// slip (2π - 2φ)/ω with φ = atan(ω (fs - fk)/(k vdr))), the multipliers 1 and 0.
+#[test]
+fn periodic_orbit_json_on_the_coulomb_belt() {
+    let o = run(&["periodic-orbit", "--model", "belt", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let w = 10.0f64;
+    let slip = (2.0 * std::f64::consts::PI - 2.0 * (w * 1.0 / (100.0 * 0.05)).atan()) / w;
+    let orbit = &v["orbit"];
+    assert!((orbit["period"].as_f64().unwrap() / (slip + 0.4) - 1.0).abs() < 1e-9, "{orbit}");
+    assert!((orbit["stick_time"].as_f64().unwrap() - 0.4).abs() < 1e-9);
+    assert_eq!(orbit["state"].as_array().unwrap().len(), 2);
+    for key in ["v_min", "v_max"] {
+        assert!(orbit[key].is_f64(), "{key}");
+    }
+    let m = v["multipliers"].as_array().unwrap();
+    assert_eq!(m.len(), 2);
+    assert!((m[0][0].as_f64().unwrap() - 1.0).abs() < 1e-9 && m[1][0].as_f64().unwrap().abs() < 1e-12);
+    assert!(!v["newton"].as_array().unwrap().is_empty());
+}
+
+/// Bad input to the orbit commands and `--y0`: exit 2 with one line; no orbit
+/// (steady sliding attracts, the section is never reached): exit 1.
+#[test]
+fn orbit_commands_refuse_bad_input() {
+    for args in [
+        &["periodic-orbit", "--model", "grinder", "--set", "phase=2"][..],
+        &["periodic-orbit", "--model", "grinder", "--set", "friction=paper"],
+        &["periodic-orbit", "--model", "hires"],
+        &["periodic-orbit", "--model", "belt", "--rtol", "0.5"],
+        &["periodic-orbit", "--model", "belt", "--guess", "1"],
+        &["periodic-orbit", "--model", "belt", "--max-iterations", "0"],
+        &["bifurcation", "--param", "v0", "--from", "1e-3", "--to", "1e-3", "--out", "x"],
+        &["bifurcation", "--param", "nope", "--from", "1e-3", "--to", "2e-3", "--out", "x"],
+        &["bifurcation", "--param", "v0", "--from", "1e-3", "--to", "2", "--out", "x"],
+        &["bifurcation", "--param", "v0", "--from", "1e-3", "--to", "2e-3", "--set", "v0=1", "--out", "x"],
+        &["bifurcation", "--param", "v0", "--from", "1e-3", "--to", "2e-3", "--set", "phase=2", "--out", "x"],
+        &["simulate", "--model", "belt", "--method", "rodas5p", "--y0", "1"],
+        &["simulate", "--model", "belt", "--method", "rodas5p", "--y0", "1,nan"],
+        &["simulate", "--model", "rober-dae", "--method", "rodas5p", "--y0", "1,0,0.5"],
+    ] {
+        assert_error(args, 2);
+    }
+    assert!(!std::path::Path::new("x").exists(), "bad input must not create the output directory");
+    assert_error(&["periodic-orbit", "--model", "grinder", "--set", "v0=3e-3"], 1);
+}
+
+/// `simulate --y0` starts from the given state: the Coulomb belt started on its
+/// orbit's section state (from `periodic-orbit`) is back there after one period.
+#[test]
+fn simulate_from_an_orbit_state_returns_to_it() {
+    let o = run(&["periodic-orbit", "--model", "belt", "--json"]);
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let z: Vec<f64> = v["orbit"]["state"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let period = v["orbit"]["period"].as_f64().unwrap();
+    let y0 = format!("{},{}", z[0], z[1]);
+    let t_end = format!("{period}");
+    let o = run(&[
+        "simulate", "--model", "belt", "--method", "rodas5p", "--rtol", "1e-10", "--y0", &y0, "--t-end", &t_end,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let y: Vec<f64> = s["final_state"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    // Position to 1e-8 m (amplitude 0.011 m); the velocity is at the section level 0.
+    assert!((y[0] - z[0]).abs() < 1e-8 && (y[1] - z[1]).abs() < 1e-7, "{y:?} vs {z:?}");
+}
+
+/// `bifurcation` on the damped belt with the falling law in its damping `c`
+/// (steady sliding loses stability where `c` equals the friction slope
+/// `fs δ / (1 + δ vdr)^2 = 2·3/1.15^2 = 4.537 N s/m`, the Hopf point): writes the
+/// four files, branch.csv with the contract's columns, summary.json with the
+/// located points, and the Hopf value.
+#[test]
+fn bifurcation_writes_branch_summary_and_diagram() {
+    let dir = scratch("bifurcation");
+    let out = dir.join("out");
+    let o = run(&[
+        "bifurcation",
+        "--model",
+        "belt",
+        "--set",
+        "friction=falling",
+        "--param",
+        "c",
+        "--from",
+        "0.5",
+        "--to",
+        "6",
+        "--max-points",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-timing",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["branch.csv", "summary.json", "bifurcation.png", "bifurcation.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let csv = std::fs::read_to_string(out.join("branch.csv")).unwrap();
+    assert!(csv.starts_with("param,period,amplitude,v_min,v_max,stick_time,stable,multiplier_max,point_type"), "{csv}");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in ["hopf", "grazing", "fold", "complete", "branches", "model", "param", "rtol", "parameters"] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    let hopf = s["hopf"].as_f64().expect("a Hopf point in [0.5, 6]");
+    let slope = 2.0 * 3.0 / (1.15f64 * 1.15);
+    assert!((hopf / slope - 1.0).abs() < 1e-10, "{hopf} vs {slope}");
+    assert!(s["wall_s"].is_null());
+}

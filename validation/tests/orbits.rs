@@ -182,3 +182,35 @@ fn unsupported_models_are_refused() {
         assert!(matches!(e, stickslip_models::orbits::OrbitError::Unsupported(_)), "{name} {kv:?}: {e}");
     }
 }
+
+/// The critical velocity of phase I as a computed fold. Steady sliding loses
+/// stability at the Hopf point (checked against Routh–Hurwitz above); the orbits
+/// born there lie above it in v0 and are unstable (a subcritical Hopf
+/// bifurcation); they grow until their least velocity reaches zero (grazing), and
+/// there the stable stick–slip orbit ends: below the grazing a run started on the
+/// stable orbit keeps sticking, above it the stick–slip dies out (forward runs of
+/// 400 periods, ±0.1 %). That is the forward sweep's bracket of docs/results.md
+/// (stick–slip at 1.7 mm/s, steady at 1.8 mm/s), now located.
+#[test]
+fn grinder_hopf_branch_is_subcritical_and_grazes_where_stable_stick_slip_ends() {
+    use stickslip_models::orbits::continuation::{continue_from_hopf, ContinuationOptions};
+    use stickslip_models::orbits::shooting::forward_check;
+    let g = spec("grinder", &[]);
+    let opts = ContinuationOptions::default();
+    let branch = continue_from_hopf(&g, "v0", 1.55e-3, 1.9e-3, &opts, &mut |_| {}).unwrap().unwrap();
+    let hopf = branch.hopf.unwrap();
+    let orbits: Vec<_> = branch.points.iter().filter_map(|p| p.orbit.as_ref().map(|o| (p.param, o))).collect();
+    assert!(orbits.len() > 5);
+    // Subcritical: every orbit before the grazing lies above the Hopf point and is unstable.
+    let grazing = branch.grazing.expect("the branch grazes");
+    for (p, o) in orbits.iter().filter(|(p, _)| *p < grazing * (1.0 - 1e-6)) {
+        assert!(*p > hopf && !o.stable() && o.stick_time == 0.0, "v0 {p}: stable {} stick {}", o.stable(), o.stick_time);
+    }
+    assert!((1.7e-3..1.8e-3).contains(&grazing), "{grazing}");
+    // The stable stick-slip orbit just below the grazing, and runs started on it.
+    let below = periodic_orbit(&g.with("v0", grazing * (1.0 - 1e-3)), None, None, &ShootingOptions::default()).unwrap();
+    assert!(below.stable() && below.stick_time > 0.0);
+    let sh = ShootingOptions::default();
+    let persist = |v: f64| forward_check(&g, "v0", v, &below.state, below.period, 400.0, &sh).unwrap().persists;
+    assert!(persist(grazing * (1.0 - 1e-3)) && !persist(grazing * (1.0 + 1e-3)));
+}
