@@ -204,7 +204,12 @@ fn grinder_hopf_branch_is_subcritical_and_grazes_where_stable_stick_slip_ends() 
     // Subcritical: every orbit before the grazing lies above the Hopf point and is unstable.
     let grazing = branch.grazing.expect("the branch grazes");
     for (p, o) in orbits.iter().filter(|(p, _)| *p < grazing * (1.0 - 1e-6)) {
-        assert!(*p > hopf && !o.stable() && o.stick_time == 0.0, "v0 {p}: stable {} stick {}", o.stable(), o.stick_time);
+        assert!(
+            *p > hopf && !o.stable() && o.stick_time == 0.0,
+            "v0 {p}: stable {} stick {}",
+            o.stable(),
+            o.stick_time
+        );
     }
     assert!((1.7e-3..1.8e-3).contains(&grazing), "{grazing}");
     // The stable stick-slip orbit just below the grazing, and runs started on it.
