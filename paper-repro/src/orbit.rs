@@ -167,7 +167,16 @@ fn print_human(r: &Report<'_>) -> Result<(), CliError> {
     crate::outln!("newton       {}", newton.join(" "))?;
     if let Some(e) = &r.equilibrium {
         let ev: Vec<String> = e.eigenvalues.iter().map(|m| format!("{}{:+}i", fmt_num(m[0]), m[1])).collect();
-        crate::outln!("steady       {} (eigenvalues {})", if e.stable { "stable" } else { "unstable" }, ev.join(", "))?;
+        let lead = e.eigenvalues.first().map_or(0.0, |l| l[0]);
+        let size = e.eigenvalues.first().map_or(0.0, |l| l[0].hypot(l[1]));
+        let verdict = if lead.abs() <= 1e-12 * size {
+            "neutral"
+        } else if e.stable {
+            "stable"
+        } else {
+            "unstable"
+        };
+        crate::outln!("steady       {verdict} (eigenvalues {})", ev.join(", "))?;
     }
     crate::outln!("wall time    {:.3} s", r.wall_s)
 }

@@ -372,9 +372,10 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
             self.base.rhs(t, y, &mut f);
             let rate = f[sec.component];
             let c = sec.component;
-            let norm = f.iter().zip(&self.scale).map(|(v, sc)| (v / sc).abs()).fold(0.0, f64::max) * self.scale[c];
-            if tangential(rate, norm) {
-                return Err(SolverError::Tangential { t, rate: rate / norm.max(f64::MIN_POSITIVE) });
+            // A crossing the locator found has a rate of one sign; only a zero
+            // (or non-finite) rate leaves the hitting time undifferentiable.
+            if !rate.is_finite() || rate == 0.0 {
+                return Err(SolverError::Tangential { t, rate });
             }
             let time_gradient = (0..n).map(|j| -s[j * n + c] / rate).collect();
             self.hit = Some((SectionHit { t, y: y.to_vec(), f, time_gradient }, s.to_vec()));
@@ -387,9 +388,8 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
         let transition = self.base.transition(t, y, fired)?;
         if let Transition::Switch(_) = transition {
             let rate = dot(&grad, &f_minus) + g_t;
-            let grad_norm = grad.iter().zip(&self.scale).map(|(g, s)| (g * s).abs()).fold(0.0, f64::max);
-            let f_norm = f_minus.iter().zip(&self.scale).map(|(f, s)| (f / s).abs()).fold(0.0, f64::max);
-            let norm = grad_norm * f_norm + g_t.abs();
+            // Tangential when the terms of the rate cancel (relative to their sizes).
+            let norm = grad.iter().zip(&f_minus).map(|(g, f)| (g * f).abs()).sum::<f64>() + g_t.abs();
             if tangential(rate, norm) {
                 return Err(SolverError::Tangential { t, rate: rate / norm.max(f64::MIN_POSITIVE) });
             }

@@ -15,7 +15,7 @@ use super::{eigenvalues, Frame, ModelSpec, OrbitError, Prepared, Result};
 use crate::contact::ContactMode;
 use crate::run::run_model;
 use stickslip_solvers::linalg::Lu;
-use stickslip_solvers::{flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem};
+use stickslip_solvers::{flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem, SolverError};
 
 /// How to compute a periodic orbit.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,8 +151,16 @@ pub fn periodic_orbit(
         }
         None => {
             let mut z = prep0.inst.y0.clone();
-            for _ in 0..=opts.settle {
-                let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts)?;
+            for k in 0..=opts.settle {
+                let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts).map_err(|e| match e {
+                    OrbitError::Solver(SolverError::SectionNotReached { t }) if k == 0 => {
+                        OrbitError::NotAnOrbit(format!(
+                        "the motion from the model's initial state did not reach the section (the sliding velocity \
+                         falling through its steady value) by t = {t:e} s: raise the model's t_end or give a guess"
+                    ))
+                    }
+                    e => e,
+                })?;
                 let tau = fl.t - frame.t0;
                 z = fl.y.iter().zip(&frame.drift).map(|(y, d)| y - tau * d).collect();
                 (t_max, min_time) = (10.0 * tau, 0.25 * tau);
