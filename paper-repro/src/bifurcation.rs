@@ -11,7 +11,7 @@
 use crate::cli::BifurcationArgs;
 use crate::critical::{TRAVEL, T_MIN, WINDOW};
 use crate::exit::{bad, CliError};
-use crate::orbit::check_rtol;
+use crate::orbit::check_method_and_rtol;
 use crate::output::{fmt_num, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
 use crate::runner::command_line;
@@ -29,7 +29,6 @@ use stickslip_models::orbits::continuation::{
 use stickslip_models::orbits::shooting::{forward_check, ForwardCheck, ShootingOptions};
 use stickslip_models::orbits::ModelSpec;
 use stickslip_models::run_model_observed;
-use stickslip_solvers::registry;
 
 /// Relative offset of the hysteresis runs from the end of the stable branch.
 const HYSTERESIS_OFFSET: f64 = 1e-3;
@@ -398,11 +397,7 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     // Both ends must be admissible values of the parameter.
     spec.with(&args.param, args.from).build()?;
     spec.with(&args.param, args.to).build()?;
-    let info = registry::method_info(&args.method).map_err(CliError::Setup)?;
-    if info.dense_order == 0 {
-        return Err(bad(format!("method '{}' has no dense output, which the switches need", info.name)));
-    }
-    check_rtol(args.rtol)?;
+    let info = check_method_and_rtol(&args.method, args.rtol)?;
     let max_points = usize::try_from(args.max_points)
         .ok()
         .filter(|n| (2..=10_000).contains(n))

@@ -80,11 +80,7 @@ pub fn run(args: &PeriodicOrbitArgs) -> Result<(), CliError> {
     let settings = parse_settings(&args.set)?;
     let spec = ModelSpec::new(&args.model, &settings);
     let inst = spec.build()?;
-    let info = registry::method_info(&args.method).map_err(CliError::Setup)?;
-    if info.dense_order == 0 {
-        return Err(bad(format!("method '{}' has no dense output, which the switches need", info.name)));
-    }
-    check_rtol(args.rtol)?;
+    let info = check_method_and_rtol(&args.method, args.rtol)?;
     let max_iterations = usize::try_from(args.max_iterations)
         .ok()
         .filter(|n| (1..=100).contains(n))
@@ -134,13 +130,18 @@ fn orbit_out(o: &PeriodicOrbit) -> OrbitOut<'_> {
     }
 }
 
-/// The flows' relative tolerance: 1e-14 to 1e-4 (shooting needs accurate flows).
-pub(crate) fn check_rtol(rtol: f64) -> Result<(), CliError> {
+/// The flows' method (one with dense output, which the switches need) and
+/// relative tolerance (1e-14 to 1e-4: shooting needs accurate flows).
+pub(crate) fn check_method_and_rtol(method: &str, rtol: f64) -> Result<&'static registry::MethodInfo, CliError> {
+    let info = registry::method_info(method).map_err(CliError::Setup)?;
+    if info.dense_order == 0 {
+        return Err(bad(format!("method '{}' has no dense output, which the switches need", info.name)));
+    }
     Options::check_rtol(rtol).map_err(CliError::Setup)?;
     if !(1e-14..=1e-4).contains(&rtol) {
         return Err(bad(format!("--rtol must be between 1e-14 and 1e-4 for shooting, got {}", fmt_num(rtol))));
     }
-    Ok(())
+    Ok(info)
 }
 
 fn print_human(r: &Report<'_>) -> Result<(), CliError> {

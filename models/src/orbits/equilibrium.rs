@@ -174,6 +174,22 @@ pub fn locate_stability_change(
 /// # Errors
 /// The eigenvalue solver failing.
 pub fn hopf_direction(eq: &Equilibrium, velocity: usize) -> Result<Option<Vec<f64>>> {
+    let Some(w) = leading_eigenvector(eq)? else {
+        return Ok(None);
+    };
+    let wv = w[velocity];
+    let r2 = wv[0] * wv[0] + wv[1] * wv[1];
+    if r2 == 0.0 {
+        return Ok(None);
+    }
+    let (cr, ci) = (wv[0] / r2, -wv[1] / r2);
+    // d_j = Re(i w_j c) / |w_v| = -Im(w_j c) / |w_v|.
+    Ok(Some(w.iter().map(|wj| -(wj[0] * ci + wj[1] * cr)).collect()))
+}
+
+/// The eigenvector `[re, im]` per component of the leading complex eigenvalue
+/// (largest real part among those with positive imaginary part); `None` without one.
+fn leading_eigenvector(eq: &Equilibrium) -> Result<Option<Vec<[f64; 2]>>> {
     let a = &eq.jacobian;
     let n = a.nrows();
     let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
@@ -183,14 +199,7 @@ pub fn hopf_direction(eq: &Equilibrium, velocity: usize) -> Result<Option<Vec<f6
         return Ok(None);
     };
     let u = e.U();
-    let wv = u[(velocity, k)];
-    let r = wv.re.hypot(wv.im);
-    if r == 0.0 {
-        return Ok(None);
-    }
-    let (cr, ci) = (wv.re / (r * r), -wv.im / (r * r));
-    // d_j = Re(i w_j c) / |w_v| = -Im(w_j c) / |w_v|.
-    Ok(Some((0..n).map(|j| -(u[(j, k)].re * ci + u[(j, k)].im * cr)).collect()))
+    Ok(Some((0..n).map(|i| [u[(i, k)].re, u[(i, k)].im]).collect()))
 }
 
 /// Natural sizes of the state components for an oscillation of the sliding
@@ -202,21 +211,15 @@ pub fn hopf_direction(eq: &Equilibrium, velocity: usize) -> Result<Option<Vec<f6
 /// # Errors
 /// The eigenvalue solver failing.
 pub fn natural_scales(eq: &Equilibrium, velocity: usize, v_scale: f64) -> Result<Option<Vec<f64>>> {
-    let a = &eq.jacobian;
-    let n = a.nrows();
-    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
-    let e = m.eigen().map_err(|e| OrbitError::Unsupported(format!("eigen decomposition failed: {e:?}")))?;
-    let s = e.S();
-    let Some(k) = (0..n).filter(|&k| s[k].im > 0.0).max_by(|&a, &b| s[a].re.total_cmp(&s[b].re)) else {
+    let Some(w) = leading_eigenvector(eq)? else {
         return Ok(None);
     };
-    let u = e.U();
-    let modulus = |i: usize| u[(i, k)].re.hypot(u[(i, k)].im);
-    let wv = modulus(velocity);
+    let modulus: Vec<f64> = w.iter().map(|c| c[0].hypot(c[1])).collect();
+    let wv = modulus[velocity];
     if wv.is_nan() || wv <= 0.0 {
         return Ok(None);
     }
-    let raw: Vec<f64> = (0..n).map(|i| v_scale * modulus(i) / wv).collect();
+    let raw: Vec<f64> = modulus.iter().map(|m| v_scale * m / wv).collect();
     let top = raw.iter().copied().fold(0.0, f64::max);
     Ok(Some(raw.iter().map(|r| r.max(1e-3 * top)).collect()))
 }
