@@ -24,7 +24,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 use stickslip_models::motion::{self, Class};
 use stickslip_models::orbits::continuation::{
-    continue_branch, continue_from_hopf, Branch, BranchEnd, BranchPoint, ContinuationOptions,
+    classify_fold, continue_branch, continue_from_hopf, Branch, BranchEnd, BranchPoint, ContinuationOptions,
 };
 use stickslip_models::orbits::shooting::{forward_check, ForwardCheck, ShootingOptions};
 use stickslip_models::orbits::ModelSpec;
@@ -429,19 +429,32 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     // the stable stick-slip branch ends at a grazing of the branch from the Hopf
     // point (the two meet there: within 1e-4 relative).
     let smooth_fold = first_of(|b| b.fold);
-    let last_stable = stable_end(&branch).map(|p| p.param);
-    let near = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs();
-    let grazing_fold = match (last_stable, from_hopf.as_ref().and_then(|b| b.grazing)) {
-        (Some(s), Some(g)) if near(s, g) => Some(g),
-        _ => None,
-    };
-    // A turn located by the tangent right at a grazing is the corner of a
-    // non-smooth fold too.
-    let (fold, fold_kind) = match (smooth_fold, grazing_fold) {
-        (Some(f), _) if grazing.is_some_and(|g| near(f, g)) => (Some(f), Some("grazing")),
-        (Some(f), _) => (Some(f), Some("smooth")),
-        (None, Some(g)) => (Some(g), Some("grazing")),
-        _ => (None, None),
+    // A turn of the parameter on either branch; else a non-smooth fold where the
+    // unstable orbits from the Hopf point reach the located grazing (within 1e-4
+    // relative) and the two branches meet (classify_fold).
+    let dir = (args.to - args.from).signum();
+    let hopf_top = from_hopf.as_ref().and_then(|b| {
+        b.points
+            .iter()
+            .filter(|p| p.orbit.as_ref().is_some_and(|o| !o.stable()))
+            .map(|p| p.param)
+            .max_by(|a, b| (dir * a).total_cmp(&(dir * b)))
+    });
+    let meets = matches!((grazing, hopf_top), (Some(g), Some(t)) if (g - t).abs() <= 1e-4 * g.abs());
+    let (fold, fold_kind) = classify_fold(smooth_fold, grazing.filter(|_| smooth_fold.is_some() || meets))
+        .map_or((None, None), |(f, k)| (Some(f), Some(k)));
+    // Where the branches stall at the grazing, stable stick-slip orbits may have
+    // been computed a little past it: the fold is at least the farthest of them
+    // (the hysteresis run above bounds it from the other side).
+    let farthest_stable = branch
+        .points
+        .iter()
+        .filter(|p| p.orbit.as_ref().is_some_and(|o| o.stable()))
+        .map(|p| p.param)
+        .max_by(|a, b| (dir * a).total_cmp(&(dir * b)));
+    let fold = match (fold, fold_kind, farthest_stable) {
+        (Some(f), Some("grazing"), Some(s)) if smooth_fold.is_none() && dir * (s - f) > 0.0 => Some(s),
+        _ => fold,
     };
     let marks = Marks { hopf: first_of(|b| b.hopf), grazing, fold, period_doubling: first_of(|b| b.period_doubling) };
     // Hysteresis runs from the last stable orbit, either side of the fold (or of

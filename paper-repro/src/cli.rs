@@ -42,6 +42,11 @@ pub enum Command {
     /// Continue the branch of periodic orbits in one parameter; locate Hopf,
     /// grazing and fold; write branch.csv, summary.json and a diagram.
     Bifurcation(BifurcationArgs),
+    /// Map the Hopf and fold values of one parameter over a second one (one
+    /// continuation per value, in parallel; `--shard K/N` for a cluster job array).
+    OrbitMap(OrbitMapArgs),
+    /// Merge the shards of an `orbit-map` into one map.
+    Merge(MergeArgs),
 }
 
 /// `paper-repro list`.
@@ -256,4 +261,59 @@ pub struct BifurcationArgs {
     /// Leave wall times out of summary.json (null), for byte-reproducible output.
     #[arg(long)]
     pub no_timing: bool,
+}
+
+/// `paper-repro orbit-map`.
+#[derive(Debug, Args)]
+pub struct OrbitMapArgs {
+    /// The continuation parameter (as for `bifurcation`).
+    #[arg(long, value_name = "KEY", value_parser = name)]
+    pub param: String,
+    /// Start of the continuation interval.
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
+    pub from: f64,
+    /// Other end of the continuation interval.
+    #[arg(long, value_name = "B", allow_hyphen_values = true, value_parser = number)]
+    pub to: f64,
+    /// The mapped parameter (a number key of the model, e.g. f0).
+    #[arg(long, value_name = "KEY", value_parser = name)]
+    pub over: String,
+    /// Its values, `FROM:TO:N` (N equally spaced values).
+    #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
+    pub values: String,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// This job's share `K/N` (1 <= K <= N): the values with index i = K-1 mod N.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Model name (default: grinder).
+    #[arg(long, value_name = "M", default_value = "grinder", value_parser = name)]
+    pub model: String,
+    /// Model parameter `key=value` (SI units); may be repeated.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Method of the flows (default: rodas5p).
+    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
+    pub method: String,
+    /// Relative tolerance of the flows (1e-14 to 1e-4).
+    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
+    pub rtol: f64,
+    /// Limit on points per branch (2 to 10000).
+    #[arg(long, value_name = "N", default_value_t = 400, allow_hyphen_values = true, value_parser = integer)]
+    pub max_points: i64,
+    /// Leave wall times out of manifest.json (null).
+    #[arg(long)]
+    pub no_timing: bool,
+}
+
+/// `paper-repro merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Output directory of the merged map.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The shards' output directories.
+    #[arg(value_name = "SHARD_DIR", required = true)]
+    pub shards: Vec<PathBuf>,
 }

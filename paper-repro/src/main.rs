@@ -11,6 +11,7 @@ mod exit;
 mod figures;
 mod list;
 mod orbit;
+mod orbit_map;
 mod output;
 mod plot;
 mod runner;
@@ -43,6 +44,8 @@ fn main() -> ExitCode {
         cli::Command::CriticalVelocity(a) => studies::critical_velocity(a),
         cli::Command::PeriodicOrbit(a) => orbit::run(a),
         cli::Command::Bifurcation(a) => bifurcation::run(a),
+        cli::Command::OrbitMap(a) => orbit_map::run(a),
+        cli::Command::Merge(a) => orbit_map::merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -765,3 +765,83 @@ fn bifurcation_writes_branch_summary_and_diagram() {
     assert!((hopf / slope - 1.0).abs() < 1e-10, "{hopf} vs {slope}");
     assert!(s["wall_s"].is_null());
 }
+
+/// `orbit-map` sharded over two jobs and merged equals the unsharded map byte
+/// for byte; the Hopf column is the belt's closed form `fs δ / (1 + δ vdr)^2`
+/// (fs 2, vdr 0.05) at each δ; shards of different maps, or a missing shard, are
+/// refused.
+#[test]
+fn orbit_map_shards_merge_to_the_unsharded_map() {
+    let dir = scratch("orbit-map");
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let base = [
+        "orbit-map",
+        "--model",
+        "belt",
+        "--set",
+        "friction=falling",
+        "--param",
+        "c",
+        "--from",
+        "0.5",
+        "--to",
+        "6",
+        "--over",
+        "delta",
+        "--values",
+        "2:4:3",
+        "--max-points",
+        "12",
+        "--no-timing",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        let o = run(&a);
+        assert!(o.status.success(), "{a:?}: {}", stderr(&o));
+    };
+    let (all, s1, s2, merged) = (p("all"), p("s1"), p("s2"), p("merged"));
+    with(&["--out", &all]);
+    with(&["--shard", "1/2", "--out", &s1]);
+    with(&["--shard", "2/2", "--out", &s2]);
+    let o = run(&["merge", "--out", &merged, &s1, &s2]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = std::fs::read(dir.join("all/map.csv")).unwrap();
+    assert_eq!(a, std::fs::read(dir.join("merged/map.csv")).unwrap());
+    let text = String::from_utf8(a).unwrap();
+    for (k, line) in text.lines().skip(1).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let delta = 2.0 + k as f64;
+        let closed = 2.0 * delta / (1.0 + 0.05 * delta).powi(2);
+        let hopf: f64 = f[2].parse().unwrap();
+        assert!((hopf / closed - 1.0).abs() < 1e-10, "{line}");
+    }
+    assert_error(&["merge", "--out", &p("m2"), &s1], 2);
+    let other = p("other");
+    let o = run(&[
+        "orbit-map",
+        "--model",
+        "belt",
+        "--set",
+        "friction=falling",
+        "--param",
+        "c",
+        "--from",
+        "0.5",
+        "--to",
+        "5",
+        "--over",
+        "delta",
+        "--values",
+        "2:4:3",
+        "--max-points",
+        "12",
+        "--shard",
+        "2/2",
+        "--out",
+        &other,
+    ]);
+    assert!(o.status.success());
+    assert_error(&["merge", "--out", &p("m3"), &s1, &other], 2);
+    assert_error(&[&base[..], &["--shard", "3/2", "--out", &p("x")]].concat(), 2);
+}

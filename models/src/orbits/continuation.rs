@@ -308,7 +308,7 @@ pub fn continue_branch(
     opts: &ContinuationOptions,
     progress: &mut dyn FnMut(&BranchPoint),
 ) -> Result<Branch> {
-    let (sc, v_scale) = setup(spec, key, from, to, opts)?;
+    let (sc, v_scale) = setup(spec, key, from, to, from, opts)?;
     let n = sc.n();
     let start_spec = spec.with(key, from);
     let orbit0 = periodic_orbit(&start_spec, None, None, &opts.shooting)?;
@@ -369,7 +369,7 @@ pub fn continue_from_hopf(
     let Some(h) = locate_stability_change(spec, key, lo, hi, 40)?.filter(|h| h.hopf) else {
         return Ok(None);
     };
-    let (sc, v_scale) = setup(spec, key, from, to, opts)?;
+    let (sc, v_scale) = setup(spec, key, from, to, from, opts)?;
     let n = sc.n();
     let eq = steady_sliding(&spec.with(key, h.value))?;
     let body = Prepared::new(&spec.with(key, h.value))?.frame.body;
@@ -433,13 +433,15 @@ impl Branch {
     }
 }
 
-/// Checks the arguments and fixes the scaling: component sizes, and the
-/// interval's length for the parameter. Also returns the velocity scale.
+/// Checks the arguments and fixes the scaling at the parameter value `at` (where
+/// the branch starts): component sizes, and the interval's length for the
+/// parameter. Also returns the velocity scale.
 fn setup<'a>(
     spec: &'a ModelSpec,
     key: &'a str,
     from: f64,
     to: f64,
+    at: f64,
     opts: &'a ContinuationOptions,
 ) -> Result<(Scaled<'a>, f64)> {
     if !(from.is_finite() && to.is_finite() && from != to) {
@@ -451,12 +453,12 @@ fn setup<'a>(
         return Err(OrbitError::InvalidInput("continuation step sizes must be positive and ordered".into()));
     }
     spec.number(key)?;
-    let frame = Prepared::new(&spec.with(key, from))?.frame;
+    let frame = Prepared::new(&spec.with(key, at))?.frame;
     let v_scale = frame.steady_velocity().abs().max(frame.scale[frame.body.velocity]);
     // Each component in units of its size in an oscillation of the sliding
     // velocity by v_scale (the tolerance scales would let positions, which move
     // by micrometres, count for nothing, and a corrector jump between branches).
-    let natural = steady_sliding(&spec.with(key, from))
+    let natural = steady_sliding(&spec.with(key, at))
         .ok()
         .and_then(|eq| natural_scales(&eq, frame.body.velocity, v_scale).ok().flatten());
     let mut sigma = natural.unwrap_or_else(|| frame.scale.clone());
@@ -569,9 +571,30 @@ fn locate(sc: &Scaled<'_>, cur: &Point, next: &Point, ds: f64, k: usize, at_cur:
             break;
         }
     }
-    Ok(best.map(|(_, pt)| {
+    // A bisection cut short before it narrowed the step's bracket a thousandfold
+    // (a trial that could not be corrected) located nothing.
+    let width = (sc.param(&next.u) - sc.param(&cur.u)).abs();
+    let narrowed = (p_b - p_a).abs() <= 1e-3 * width || (b - a) <= 1e-3 * ds;
+    Ok(best.filter(|_| narrowed).map(|(_, pt)| {
         let mut bp = BranchPoint::of(sc.param(&pt.u), pt.orbit, Some(TYPES[k]));
         bp.uncertainty = 0.5 * (p_b - p_a).abs();
         bp
     }))
+}
+
+/// The end of the stick–slip orbits from a located smooth fold and a located
+/// grazing: `"smooth"` where the parameter turns on the branch away from any
+/// grazing; `"grazing"` where it turns at the grazing (within 1e-4 relative: the
+/// corner of a non-smooth fold) or where, with no turn located, the branch grazes
+/// and ends there (the unstable orbits from the Hopf point meet the stable
+/// stick–slip orbit, as for the grinder). `None` with neither.
+#[must_use]
+pub fn classify_fold(smooth: Option<f64>, grazing: Option<f64>) -> Option<(f64, &'static str)> {
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-4 * b.abs();
+    match (smooth, grazing) {
+        (Some(f), Some(g)) if near(f, g) => Some((f, "grazing")),
+        (Some(f), _) => Some((f, "smooth")),
+        (None, Some(g)) => Some((g, "grazing")),
+        (None, None) => None,
+    }
 }
