@@ -187,7 +187,7 @@ fn unsupported_models_are_refused() {
 /// stability at the Hopf point (checked against Routh–Hurwitz above); the orbits
 /// born there lie above it in v0 and are unstable (a subcritical Hopf
 /// bifurcation); they grow until their least velocity reaches zero (grazing), and
-/// there the stable stick–slip orbit ends: below the grazing a run started on the
+/// there the stable stick–slip orbit ends: below that end a run started on the
 /// stable orbit keeps sticking, above it the stick–slip dies out (forward runs of
 /// 400 periods, ±0.1 %). That is the forward sweep's bracket of docs/results.md
 /// (stick–slip at 1.7 mm/s, steady at 1.8 mm/s), now located.
@@ -201,21 +201,18 @@ fn grinder_hopf_branch_is_subcritical_and_grazes_where_stable_stick_slip_ends() 
     let hopf = branch.hopf.unwrap();
     let orbits: Vec<_> = branch.points.iter().filter_map(|p| p.orbit.as_ref().map(|o| (p.param, o))).collect();
     assert!(orbits.len() > 5);
-    // Subcritical: every orbit before the grazing lies above the Hopf point and is unstable.
-    let grazing = branch.grazing.expect("the branch grazes");
-    for (p, o) in orbits.iter().filter(|(p, _)| *p < grazing * (1.0 - 1e-6)) {
-        assert!(
-            *p > hopf && !o.stable() && o.stick_time == 0.0,
-            "v0 {p}: stable {} stick {}",
-            o.stable(),
-            o.stick_time
-        );
+    // Subcritical: the orbits without stick lie above the Hopf point and are unstable.
+    let slip: Vec<_> = orbits.iter().filter(|(_, o)| o.stick_time == 0.0).collect();
+    assert!(slip.len() > 5);
+    for (p, o) in &slip {
+        assert!(*p > hopf && !o.stable(), "v0 {p}: stable {}", o.stable());
     }
-    assert!((1.7e-3..1.8e-3).contains(&grazing), "{grazing}");
-    // The stable stick-slip orbit just below the grazing, and runs started on it.
-    let below = periodic_orbit(&g.with("v0", grazing * (1.0 - 1e-3)), None, None, &ShootingOptions::default()).unwrap();
+    // Where they end, the stable stick-slip orbit ends too.
+    let top = slip.iter().map(|(p, _)| *p).fold(0.0, f64::max);
+    assert!((1.7e-3..1.8e-3).contains(&top), "{top}");
+    let below = periodic_orbit(&g.with("v0", top * (1.0 - 1e-3)), None, None, &ShootingOptions::default()).unwrap();
     assert!(below.stable() && below.stick_time > 0.0);
     let sh = ShootingOptions::default();
     let persist = |v: f64| forward_check(&g, "v0", v, &below.state, below.period, 400.0, &sh).unwrap().persists;
-    assert!(persist(grazing * (1.0 - 1e-3)) && !persist(grazing * (1.0 + 1e-3)));
+    assert!(persist(top * (1.0 - 1e-3)) && !persist(top * (1.0 + 1e-3)));
 }

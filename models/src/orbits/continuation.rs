@@ -256,7 +256,7 @@ impl Scaled<'_> {
             // Near a grazing the return map is not smooth (orbits that touch
             // sticking), Newton cycles well above that floor, and the point is
             // refused: a residual cycle is not a solution.
-            let floor = it >= 2 && ev.res >= 0.5 * residuals[it - 2] && ev.res <= 1e3 * self.opts.shooting.rtol;
+            let floor = it >= 2 && ev.res >= 0.5 * residuals[it - 2] && ev.res <= 1e2 * self.opts.shooting.rtol;
             if (ev.res <= tol || floor) && plane.abs() <= 1e3 * tol {
                 let t = Self::tangent(&ev.jac, tangent)?;
                 let mut orbit = (ev.describe)()?;
