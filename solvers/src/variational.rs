@@ -197,27 +197,24 @@ impl<H: HybridSystem> Variational<H> {
 
     /// Central-difference gradient of guard `i` in `y` and its `t` derivative.
     fn guard_gradient(&self, i: usize, t: f64, y: &[f64]) -> (Vec<f64>, f64) {
-        let m = self.base.event_count();
-        let mut g = vec![0.0; m];
-        let mut yw = y.to_vec();
-        let h_rel = DIFF_STEP;
-        let mut diff = |yw: &[f64], tp: f64, tm: f64, ym: Option<&[f64]>| {
-            self.base.eval_events(tp, yw, &mut g);
-            let gp = g[i];
-            self.base.eval_events(tm, ym.unwrap_or(yw), &mut g);
-            gp - g[i]
+        let mut g = vec![0.0; self.base.event_count()];
+        let mut guard_at = |t: f64, y: &[f64]| {
+            self.base.eval_events(t, y, &mut g);
+            g[i]
         };
+        let mut yw = y.to_vec();
         let mut grad = vec![0.0; self.n];
         for j in 0..self.n {
-            let h = h_rel * y[j].abs().max(self.scale[j]);
-            yw[j] = y[j] + h;
-            let mut ym = y.to_vec();
-            ym[j] = y[j] - h;
-            grad[j] = diff(&yw, t, t, Some(&ym)) / (yw[j] - ym[j]);
+            let h = DIFF_STEP * y[j].abs().max(self.scale[j]);
+            let (yp, ym) = (y[j] + h, y[j] - h);
+            yw[j] = yp;
+            let gp = guard_at(t, &yw);
+            yw[j] = ym;
+            grad[j] = (gp - guard_at(t, &yw)) / (yp - ym);
             yw[j] = y[j];
         }
-        let ht = h_rel * t.abs().max(1.0);
-        let g_t = diff(y, t + ht, t - ht, None) / (2.0 * ht);
+        let ht = DIFF_STEP * t.abs().max(1.0);
+        let g_t = (guard_at(t + ht, y) - guard_at(t - ht, y)) / (2.0 * ht);
         (grad, g_t)
     }
 }
@@ -226,7 +223,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// `|rate|` below this fraction of `|∇g| |f| + |∂g/∂t|` is a tangential switch.
+/// `|rate|` below this fraction of the size of its terms, `Σ_j |∂g/∂y_j f_j| +
+/// |∂g/∂t|`, is a tangential switch.
 const TANGENTIAL: f64 = 1e-10;
 
 /// Whether a switch with guard rate `rate` (against the scale `norm`) is
@@ -370,8 +368,8 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
             let (y, s) = ya.split_at(n);
             let mut f = vec![0.0; n];
             self.base.rhs(t, y, &mut f);
-            let rate = f[sec.component];
             let c = sec.component;
+            let rate = f[c];
             // A crossing the locator found has a rate of one sign; only a zero
             // (or non-finite) rate leaves the hitting time undifferentiable.
             if !rate.is_finite() || rate == 0.0 {

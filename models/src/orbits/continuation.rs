@@ -252,8 +252,9 @@ impl Scaled<'_> {
             residuals.push(ev.res);
             let plane: f64 = tangent.iter().zip(u.iter().zip(u_pred)).map(|(t, (a, b))| t * (a - b)).sum();
             let tol = 10.0 * self.opts.shooting.rtol;
-            // Converged, or stalled at the flows' noise floor (as in the shooting).
-            // Near a grazing the return map is not smooth (orbits that touch
+            // Converged, or stalled at the flows' noise floor. The floor is tighter
+            // than the shooting's (1e3 rtol), which let the continuation accept
+            // spurious orbits past the grazing (docs/results.md 2.1). Near a grazing the return map is not smooth (orbits that touch
             // sticking), Newton cycles well above that floor, and the point is
             // refused: a residual cycle is not a solution.
             let floor = it >= 2 && ev.res >= 0.5 * residuals[it - 2] && ev.res <= 1e2 * self.opts.shooting.rtol;

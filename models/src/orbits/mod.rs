@@ -55,6 +55,15 @@ pub enum OrbitError {
 /// Result alias of this module.
 pub type Result<T> = std::result::Result<T, OrbitError>;
 
+impl From<crate::run::RunError> for OrbitError {
+    /// A plain run of the orbit layer failed: the solver's error (with its time).
+    fn from(e: crate::run::RunError) -> Self {
+        match e {
+            crate::run::RunError::Setup(s) | crate::run::RunError::Solver { source: s, .. } => Self::Solver(s),
+        }
+    }
+}
+
 /// A catalog model and its `--set` values: rebuilt for every flow (each flow owns
 /// its system) and at every parameter value of a continuation.
 #[derive(Debug, Clone, PartialEq)]

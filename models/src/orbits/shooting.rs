@@ -225,12 +225,13 @@ pub(crate) fn finish(
             d(a).total_cmp(&d(b))
         })
         .unwrap_or(0);
-    // The flow direction in the moving frame, f(t0, z) - d, should be fixed by S(T).
-    let mut model = spec.build()?;
+    // The flow direction in the moving frame, f(t0, z) - d, should be fixed by S(T)
+    // (the model is the one the plain run below takes; it initialises it again).
+    let mut inst = spec.build()?;
     let mut zz = z.clone();
-    model.problem.initialize(t0, &mut zz)?;
+    inst.problem.initialize(t0, &mut zz)?;
     let mut w = vec![0.0; n];
-    model.problem.rhs(t0, &zz, &mut w);
+    inst.problem.rhs(t0, &zz, &mut w);
     for (wi, d) in w.iter_mut().zip(&frame.drift) {
         *wi -= d;
     }
@@ -244,13 +245,10 @@ pub(crate) fn finish(
     let multiplier_max =
         multipliers.iter().enumerate().filter(|(k, _)| *k != trivial).map(|(_, m)| modulus(m)).fold(0.0, f64::max);
     // The orbit's figures, located on the dense output of a plain run over one period.
-    let mut inst = spec.build()?;
     let opts_run = inst.default_options(opts.rtol);
     inst.y0.clone_from(&z);
     inst.t_end = t0 + period;
-    let run = run_model(inst, &opts.method, opts_run, &[], false).map_err(|e| match e {
-        crate::run::RunError::Setup(s) | crate::run::RunError::Solver { source: s, .. } => OrbitError::Solver(s),
-    })?;
+    let run = run_model(inst, &opts.method, opts_run, &[], false)?;
     let (v_min, v_max) = run
         .observed
         .velocity_range(t0, t0 + period)
@@ -346,9 +344,7 @@ pub fn forward_check(
     inst.y0 = z.to_vec();
     inst.t_end = t0 + duration;
     let run_opts = inst.default_options(opts.rtol);
-    let run = run_model(inst, &opts.method, run_opts, &[], false).map_err(|e| match e {
-        crate::run::RunError::Setup(s) | crate::run::RunError::Solver { source: s, .. } => OrbitError::Solver(s),
-    })?;
+    let run = run_model(inst, &opts.method, run_opts, &[], false)?;
     let (a, b) = (t0 + 0.6 * duration, t0 + duration);
     let stuck = run.observed.time_in(ContactMode::Stick, a, b);
     let (lo, hi) = run.observed.velocity_range(a, b).unwrap_or((0.0, 0.0));
