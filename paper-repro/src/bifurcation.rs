@@ -11,7 +11,7 @@
 use crate::cli::BifurcationArgs;
 use crate::critical::{TRAVEL, T_MIN, WINDOW};
 use crate::exit::{bad, CliError};
-use crate::orbit::check_method_and_rtol;
+use crate::orbit::shooting_options;
 use crate::output::{fmt_num, Parameters};
 use crate::plot::{colors, Chart, Legend, Panel, Series, Style, VLine};
 use crate::runner::command_line;
@@ -107,6 +107,10 @@ struct Summary<'a> {
     to: f64,
     method: &'a str,
     rtol: f64,
+    /// `--atol` (null: the model's rule).
+    atol: Option<f64>,
+    /// `--h-max` and `--solver` settings, in order.
+    solver: &'a [(String, String)],
     parameters: Parameters<'a>,
     wall_s: Option<f64>,
 }
@@ -377,7 +381,7 @@ fn spinner() -> ProgressBar {
 /// later is written and marked partial.
 pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     let start = Instant::now();
-    let settings = parse_settings(&args.set)?;
+    let settings = parse_settings(&args.flow.set)?;
     if settings.iter().any(|(k, _)| *k == args.param) {
         return Err(bad(format!(
             "--set {}=...: bifurcation sets {} itself (use --from and --to)",
@@ -397,12 +401,11 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     // Both ends must be admissible values of the parameter.
     spec.with(&args.param, args.from).build()?;
     spec.with(&args.param, args.to).build()?;
-    let info = check_method_and_rtol(&args.method, args.rtol)?;
+    let shooting = shooting_options(&args.flow, &inst)?;
     let max_points = usize::try_from(args.max_points)
         .ok()
         .filter(|n| (2..=10_000).contains(n))
         .ok_or_else(|| bad(format!("--max-points must be between 2 and 10000, got {}", args.max_points)))?;
-    let shooting = ShootingOptions { method: info.name.to_string(), rtol: args.rtol, ..ShootingOptions::default() };
     let opts = ContinuationOptions { shooting: shooting.clone(), max_points, ..ContinuationOptions::default() };
     let out_parent_ok = Staging::new(&args.out)?;
     let pb = spinner();
@@ -489,8 +492,8 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
         "{}{}, {} at rtol {}; branches from {} = {} and from the Hopf point{}",
         args.model,
         settings.iter().map(|(k, v)| format!(" {k}={v}")).collect::<String>(),
-        info.name,
-        fmt_num(args.rtol),
+        shooting.method,
+        fmt_num(shooting.rtol),
         args.param,
         fmt_num(args.from),
         if all.iter().all(|b| b.end.complete()) { "" } else { " (partial: see summary.json)" }
@@ -518,8 +521,10 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
         param: &args.param,
         from: args.from,
         to: args.to,
-        method: info.name,
-        rtol: args.rtol,
+        method: &shooting.method,
+        rtol: shooting.rtol,
+        atol: shooting.atol,
+        solver: &shooting.solver,
         parameters: Parameters(&inst.parameters),
         wall_s: (!args.no_timing).then(|| start.elapsed().as_secs_f64()),
     };

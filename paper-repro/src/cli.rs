@@ -207,15 +207,9 @@ pub struct PeriodicOrbitArgs {
     /// Model name (a stick-slip model with steady sliding: grinder phase 1, belt).
     #[arg(long, value_name = "M", value_parser = name)]
     pub model: String,
-    /// Model parameter `key=value` (SI units); may be repeated.
-    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
-    pub set: Vec<String>,
-    /// Method of the flows (default: rodas5p).
-    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
-    pub method: String,
-    /// Relative tolerance of the flows (1e-14 to 1e-4; atol by the model's rule).
-    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
-    pub rtol: f64,
+    /// Model settings, method and tolerances of the flows.
+    #[command(flatten)]
+    pub flow: FlowArgs,
     /// Initial guess `v1,v2,...` on or near the section (default: settle onto the
     /// orbit from the model's initial state).
     #[arg(long, value_name = "V1,V2,...", allow_hyphen_values = true)]
@@ -226,6 +220,26 @@ pub struct PeriodicOrbitArgs {
     /// Print one JSON object on stdout instead of a summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The flows of the orbit commands (`periodic-orbit`, `bifurcation`, `orbit-map`).
+#[derive(Debug, Args)]
+pub struct FlowArgs {
+    /// Model parameter `key=value` (SI units); may be repeated.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Method of the flows (default: rodas5p).
+    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
+    pub method: String,
+    /// Relative tolerance of the flows (1e-14 to 1e-4).
+    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
+    pub rtol: f64,
+    /// Absolute tolerance of every component (> 0, SI; default: the model's rule).
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
+    pub atol: Option<f64>,
+    /// Solver options.
+    #[command(flatten)]
+    pub solver: SolverArgs,
 }
 
 /// `paper-repro bifurcation`.
@@ -246,15 +260,9 @@ pub struct BifurcationArgs {
     /// Model name (default: grinder).
     #[arg(long, value_name = "M", default_value = "grinder", value_parser = name)]
     pub model: String,
-    /// Model parameter `key=value` (SI units); may be repeated.
-    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
-    pub set: Vec<String>,
-    /// Method of the flows (default: rodas5p).
-    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
-    pub method: String,
-    /// Relative tolerance of the flows (1e-14 to 1e-4).
-    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
-    pub rtol: f64,
+    /// Model settings, method and tolerances of the flows.
+    #[command(flatten)]
+    pub flow: FlowArgs,
     /// Limit on branch points (2 to 10000).
     #[arg(long, value_name = "N", default_value_t = 400, allow_hyphen_values = true, value_parser = integer)]
     pub max_points: i64,
@@ -290,15 +298,9 @@ pub struct OrbitMapArgs {
     /// Model name (default: grinder).
     #[arg(long, value_name = "M", default_value = "grinder", value_parser = name)]
     pub model: String,
-    /// Model parameter `key=value` (SI units); may be repeated.
-    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
-    pub set: Vec<String>,
-    /// Method of the flows (default: rodas5p).
-    #[arg(long, value_name = "NAME", default_value = "rodas5p", value_parser = name)]
-    pub method: String,
-    /// Relative tolerance of the flows (1e-14 to 1e-4).
-    #[arg(long, value_name = "R", default_value = "1e-10", allow_hyphen_values = true, value_parser = number)]
-    pub rtol: f64,
+    /// Model settings, method and tolerances of the flows.
+    #[command(flatten)]
+    pub flow: FlowArgs,
     /// Limit on points per branch (2 to 10000).
     #[arg(long, value_name = "N", default_value_t = 400, allow_hyphen_values = true, value_parser = integer)]
     pub max_points: i64,

@@ -91,7 +91,7 @@ fn params_of(settings: &[(String, String)]) -> Result<GrinderParams, CliError> {
 fn run_job(job: &Job, method: &str, rtol: f64, atol: Option<f64>, solver: &SolverArgs) -> Point {
     let p = &job.params;
     let window_start = job.window_start;
-    let r = if job.phase == 2 { Ramp { t1: p.t1 }.value(window_start) } else { 0.0 };
+    let r = if job.phase == 2 { Ramp::of(p).value(window_start) } else { 0.0 };
     // Classified from located quantities only: the run needs no samples, and its
     // memory does not grow with its length.
     let res = stickslip_models::build_model("grinder", &job.settings).map_err(CliError::from).and_then(|inst| {

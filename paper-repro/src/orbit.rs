@@ -3,15 +3,16 @@
 //! Floquet multipliers, and the steady sliding it surrounds with its eigenvalues
 //! (`stickslip_models::orbits`).
 
-use crate::cli::PeriodicOrbitArgs;
+use crate::cli::{FlowArgs, PeriodicOrbitArgs};
 use crate::exit::{bad, CliError};
 use crate::output::{fmt_num, print_json, Parameters};
-use crate::settings::{parse_settings, parse_state};
+use crate::settings::{parse_settings, parse_state, solver_options, solver_settings};
 use serde::Serialize;
 use std::time::Instant;
 use stickslip_models::orbits::equilibrium::steady_sliding;
 use stickslip_models::orbits::shooting::{periodic_orbit, PeriodicOrbit, ShootingOptions};
 use stickslip_models::orbits::{ModelSpec, OrbitError};
+use stickslip_models::ModelInstance;
 use stickslip_solvers::{registry, Options};
 
 impl From<OrbitError> for CliError {
@@ -51,6 +52,10 @@ struct Report<'a> {
     model: &'a str,
     method: &'a str,
     rtol: f64,
+    /// `--atol` (null: the model's rule).
+    atol: Option<f64>,
+    /// `--h-max` and `--solver` settings, in order.
+    solver: &'a [(String, String)],
     parameters: Parameters<'a>,
     state_names: &'a [String],
     orbit: OrbitOut<'a>,
@@ -77,16 +82,16 @@ struct Report<'a> {
 /// Bad input or a model without periodic orbits (exit 2); a failed flow or
 /// Newton iteration (exit 1).
 pub fn run(args: &PeriodicOrbitArgs) -> Result<(), CliError> {
-    let settings = parse_settings(&args.set)?;
+    let settings = parse_settings(&args.flow.set)?;
     let spec = ModelSpec::new(&args.model, &settings);
     let inst = spec.build()?;
-    let info = check_method_and_rtol(&args.method, args.rtol)?;
+    let shooting = shooting_options(&args.flow, &inst)?;
     let max_iterations = usize::try_from(args.max_iterations)
         .ok()
         .filter(|n| (1..=100).contains(n))
         .ok_or_else(|| bad(format!("--max-iterations must be between 1 and 100, got {}", args.max_iterations)))?;
     let guess = args.guess.as_deref().map(|g| parse_state("--guess", g, &inst.state_names)).transpose()?;
-    let opts = ShootingOptions { method: info.name.to_string(), rtol: args.rtol, max_iterations, ..Default::default() };
+    let opts = ShootingOptions { max_iterations, ..shooting };
     let start = Instant::now();
     let orbit = periodic_orbit(&spec, guess.as_deref(), None, &opts)?;
     let equilibrium = steady_sliding(&spec).ok().map(|e| EquilibriumOut {
@@ -97,8 +102,10 @@ pub fn run(args: &PeriodicOrbitArgs) -> Result<(), CliError> {
     let wall_s = start.elapsed().as_secs_f64();
     let report = Report {
         model: inst.name,
-        method: info.name,
-        rtol: args.rtol,
+        method: &opts.method,
+        rtol: opts.rtol,
+        atol: opts.atol,
+        solver: &opts.solver,
         parameters: Parameters(&inst.parameters),
         state_names: &inst.state_names,
         orbit: orbit_out(&orbit),
@@ -130,18 +137,26 @@ fn orbit_out(o: &PeriodicOrbit) -> OrbitOut<'_> {
     }
 }
 
-/// The flows' method (one with dense output, which the switches need) and
-/// relative tolerance (1e-14 to 1e-4: shooting needs accurate flows).
-pub(crate) fn check_method_and_rtol(method: &str, rtol: f64) -> Result<&'static registry::MethodInfo, CliError> {
-    let info = registry::method_info(method).map_err(CliError::Setup)?;
+/// The flows' options from the command line: a method with dense output (the
+/// switches need it), rtol 1e-14 to 1e-4 (shooting needs accurate flows), and
+/// atol and solver settings checked on the model `inst` as `simulate` checks them.
+pub(crate) fn shooting_options(flow: &FlowArgs, inst: &ModelInstance) -> Result<ShootingOptions, CliError> {
+    let info = registry::method_info(&flow.method).map_err(CliError::Setup)?;
     if info.dense_order == 0 {
         return Err(bad(format!("method '{}' has no dense output, which the switches need", info.name)));
     }
-    Options::check_rtol(rtol).map_err(CliError::Setup)?;
-    if !(1e-14..=1e-4).contains(&rtol) {
-        return Err(bad(format!("--rtol must be between 1e-14 and 1e-4 for shooting, got {}", fmt_num(rtol))));
+    Options::check_rtol(flow.rtol).map_err(CliError::Setup)?;
+    if !(1e-14..=1e-4).contains(&flow.rtol) {
+        return Err(bad(format!("--rtol must be between 1e-14 and 1e-4 for shooting, got {}", fmt_num(flow.rtol))));
     }
-    Ok(info)
+    solver_options(flow.rtol, flow.atol, &flow.solver, inst)?;
+    Ok(ShootingOptions {
+        method: info.name.to_string(),
+        rtol: flow.rtol,
+        atol: flow.atol,
+        solver: solver_settings(&flow.solver)?,
+        ..ShootingOptions::default()
+    })
 }
 
 fn print_human(r: &Report<'_>) -> Result<(), CliError> {

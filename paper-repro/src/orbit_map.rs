@@ -12,7 +12,7 @@
 
 use crate::cli::{MergeArgs, OrbitMapArgs};
 use crate::exit::{bad, CliError};
-use crate::orbit::check_method_and_rtol;
+use crate::orbit::shooting_options;
 use crate::output::fmt_num;
 use crate::runner::command_line;
 use crate::settings::{parse_settings, parse_sweep};
@@ -23,7 +23,6 @@ use std::path::Path;
 use std::time::Instant;
 use stickslip_models::orbits::continuation::{classify_fold, continue_from_hopf, ContinuationOptions, PointType};
 use stickslip_models::orbits::equilibrium::locate_stability_change;
-use stickslip_models::orbits::shooting::ShootingOptions;
 use stickslip_models::orbits::ModelSpec;
 
 const HEADER: &str = "index,value,hopf,fold,fold_kind,grazing,complete,error";
@@ -41,6 +40,11 @@ struct MapConfig {
     n: usize,
     method: String,
     rtol: f64,
+    /// `--atol` (null: the model's rule).
+    atol: Option<f64>,
+    /// `--h-max` and `--solver` settings, in order.
+    #[serde(default)]
+    solver: Vec<(String, String)>,
     max_points: usize,
 }
 
@@ -124,7 +128,7 @@ fn write_map(out: &Path, rows: &[String], manifest: &Manifest) -> Result<(), Cli
 /// A value whose computation fails gets its row with the error, not a failed map.
 pub fn run(args: &OrbitMapArgs) -> Result<(), CliError> {
     let start = Instant::now();
-    let settings = parse_settings(&args.set)?;
+    let settings = parse_settings(&args.flow.set)?;
     if args.param == args.over {
         return Err(bad("--param and --over must be different parameters"));
     }
@@ -145,7 +149,7 @@ pub fn run(args: &OrbitMapArgs) -> Result<(), CliError> {
             spec.with(&args.over, v).with(&args.param, p).build()?;
         }
     }
-    let info = check_method_and_rtol(&args.method, args.rtol)?;
+    let shooting = shooting_options(&args.flow, &spec.build()?)?;
     let max_points = usize::try_from(args.max_points)
         .ok()
         .filter(|n| (2..=10_000).contains(n))
@@ -160,11 +164,12 @@ pub fn run(args: &OrbitMapArgs) -> Result<(), CliError> {
         over: args.over.clone(),
         values: [sweep.from, sweep.to],
         n: sweep.n,
-        method: info.name.to_string(),
-        rtol: args.rtol,
+        method: shooting.method.clone(),
+        rtol: shooting.rtol,
+        atol: shooting.atol,
+        solver: shooting.solver.clone(),
         max_points,
     };
-    let shooting = ShootingOptions { method: info.name.to_string(), rtol: args.rtol, ..ShootingOptions::default() };
     let opts = ContinuationOptions { shooting, max_points, ..ContinuationOptions::default() };
     let mine: Vec<usize> = (0..sweep.n).filter(|i| shard.is_none_or(|[k, n]| i % n == k - 1)).collect();
     let rows: Vec<String> = mine.par_iter().map(|&i| row(&spec, &cfg, &opts, i)).collect();

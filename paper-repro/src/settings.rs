@@ -106,6 +106,18 @@ pub fn solver_options(
     Ok(opts)
 }
 
+/// The solver settings of the command line as `key=value` pairs in the order
+/// they apply ([`Options::set`]): `--h-max`, then every `--solver`.
+///
+/// # Errors
+/// A malformed `--solver`.
+pub fn solver_settings(solver: &SolverArgs) -> Result<Vec<(String, String)>, CliError> {
+    let mut kv: Vec<(String, String)> =
+        solver.h_max.map(|h| ("h_max".to_string(), h.to_string())).into_iter().collect();
+    kv.extend(parse_key_values("--solver", &solver.solver)?);
+    Ok(kv)
+}
+
 /// End time: finite, > 0 and after the model's initial time `t0`.
 ///
 /// # Errors

@@ -695,11 +695,51 @@ fn orbit_commands_refuse_bad_input() {
         &["simulate", "--model", "belt", "--method", "rodas5p", "--y0", "1"],
         &["simulate", "--model", "belt", "--method", "rodas5p", "--y0", "1,nan"],
         &["simulate", "--model", "rober-dae", "--method", "rodas5p", "--y0", "1,0,0.5"],
+        // The held ramp: a DAE formulation, an unknown shape, a level out of range.
+        &["periodic-orbit", "--model", "grinder", "--set", "phase=2", "--set", "ramp=hold", "--set", "t1=0"],
+        &["periodic-orbit", "--model", "grinder", "--set", "ramp=flat"],
+        &["periodic-orbit", "--model", "grinder", "--set", "ramp=hold", "--set", "ramp_level=0"],
+        // Solver settings of the flows.
+        &["periodic-orbit", "--model", "belt", "--atol", "0"],
+        &["periodic-orbit", "--model", "belt", "--h-max", "-1"],
+        &["periodic-orbit", "--model", "belt", "--solver", "nope=1"],
+        &["bifurcation", "--param", "c", "--model", "belt", "--from", "0", "--to", "1", "--atol", "-1", "--out", "x"],
+        &[
+            "orbit-map",
+            "--param",
+            "v0",
+            "--from",
+            "1e-3",
+            "--to",
+            "2e-3",
+            "--over",
+            "f0",
+            "--values",
+            "900:1000:2",
+            "--solver",
+            "max_steps=0",
+            "--out",
+            "x",
+        ],
     ] {
         assert_error(args, 2);
     }
     assert!(!std::path::Path::new("x").exists(), "bad input must not create the output directory");
     assert_error(&["periodic-orbit", "--model", "grinder", "--set", "v0=3e-3"], 1);
+    // The settings reach the flows: too few steps allowed fails the flow (exit 1);
+    // an h_max that only costs steps gives the same orbit.
+    assert_error(&["periodic-orbit", "--model", "belt", "--solver", "max_steps=20"], 1);
+    let orbit = |extra: &[&str]| -> Value {
+        let o = run(&[&["periodic-orbit", "--model", "belt", "--json"][..], extra].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str(&stdout(&o)).unwrap()
+    };
+    let (plain, capped) = (orbit(&[]), orbit(&["--h-max", "1e-3", "--atol", "1e-12"]));
+    assert_eq!(capped["atol"], 1e-12);
+    assert_eq!(capped["solver"], serde_json::json!([["h_max", "0.001"]]));
+    assert!(plain["atol"].is_null());
+    let period = |v: &Value| v["orbit"]["period"].as_f64().unwrap();
+    assert!((period(&plain) / period(&capped) - 1.0).abs() < 1e-9);
 }
 
 /// `simulate --y0` starts from the given state: the Coulomb belt started on its

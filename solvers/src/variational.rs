@@ -80,6 +80,9 @@ pub struct SectionHit {
 pub struct Variational<H> {
     base: H,
     n: usize,
+    /// Sensitivity columns carried: `∂y/∂y0_j` for `j < cols` (`n`: the full
+    /// `S`; 0: the plain flow, with the same switches and section).
+    cols: usize,
     section: Option<Section>,
     /// Typical magnitude of each component (difference increments of the guards).
     scale: Vec<f64>,
@@ -110,6 +113,22 @@ impl<H: HybridSystem> Variational<H> {
     /// of range, or a `scale` of the wrong length or with non-positive entries.
     pub fn new(base: H, section: Option<Section>, scale: Vec<f64>) -> Result<Self> {
         let n = base.dim();
+        Self::with_columns(base, section, scale, n)
+    }
+
+    /// [`new`](Variational::new) carrying only the sensitivities to the first
+    /// `cols` initial components (`cols = 0`: the flow alone, at the cost of the
+    /// state, for the flows whose derivative is not needed).
+    ///
+    /// # Errors
+    /// As [`new`](Variational::new), and `cols > n`.
+    pub fn with_columns(base: H, section: Option<Section>, scale: Vec<f64>, cols: usize) -> Result<Self> {
+        let n = base.dim();
+        if cols > n {
+            return Err(SolverError::InvalidProblem(format!(
+                "{cols} sensitivity columns of a system of dimension {n}"
+            )));
+        }
         if !base.mass().is_identity() {
             return Err(SolverError::InvalidProblem(
                 "sensitivities through switches need an explicit ODE (identity mass matrix)".into(),
@@ -133,7 +152,7 @@ impl<H: HybridSystem> Variational<H> {
             yk: vec![0.0; n],
             work: vec![0.0; 3 * n],
         };
-        Ok(Self { base, n, section, scale, scratch: RefCell::new(scratch), hit: None })
+        Ok(Self { base, n, cols, section, scale, scratch: RefCell::new(scratch), hit: None })
     }
 
     /// The wrapped system.
@@ -142,13 +161,13 @@ impl<H: HybridSystem> Variational<H> {
         &self.base
     }
 
-    /// The augmented initial state `(y0, I)`.
+    /// The augmented initial state `(y0, I)` (the first `cols` columns of `I`).
     #[must_use]
     pub fn initial_state(&self, y0: &[f64]) -> Vec<f64> {
         let n = self.n;
-        let mut ya = vec![0.0; n + n * n];
+        let mut ya = vec![0.0; n + n * self.cols];
         ya[..n].copy_from_slice(y0);
-        for j in 0..n {
+        for j in 0..self.cols {
             ya[n + j * n + j] = 1.0;
         }
         ya
@@ -162,7 +181,7 @@ impl<H: HybridSystem> Variational<H> {
         let n = self.n;
         let atol = opts.atol_vector(n);
         let mut v = atol.clone();
-        for j in 0..n {
+        for j in 0..self.cols {
             v.extend(atol.iter().map(|a| a / self.scale[j]));
         }
         Options { atol: Atol::Vector(v), ..opts.clone() }
@@ -235,7 +254,7 @@ fn tangential(rate: f64, norm: f64) -> bool {
 
 impl<H: HybridSystem> OdeProblem for Variational<H> {
     fn dim(&self) -> usize {
-        self.n + self.n * self.n
+        self.n + self.n * self.cols
     }
 
     fn rhs(&self, t: f64, ya: &[f64], da: &mut [f64]) {
@@ -243,6 +262,9 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         let (y, s) = ya.split_at(n);
         let (dy, ds) = da.split_at_mut(n);
         self.base.rhs(t, y, dy);
+        if self.cols == 0 {
+            return;
+        }
         let mut sc = self.scratch.borrow_mut();
         let Scratch { jac, work, .. } = &mut *sc;
         self.mode_jacobian(t, y, jac, work);
@@ -265,11 +287,14 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
             for i in 0..n {
                 out[(i, k)] = jac[(i, k)];
             }
-            for j in 0..n {
+            for j in 0..self.cols {
                 for i in 0..n {
                     out[(n + j * n + i, n + j * n + k)] = jac[(i, k)];
                 }
             }
+        }
+        if self.cols == 0 {
+            return true;
         }
         yk.copy_from_slice(y);
         for k in 0..n {
@@ -299,8 +324,10 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         let h = DIFF_STEP * t.abs().max(1.0);
         let (tp, tm) = (t + h, t - h);
         let inv = 1.0 / (tp - tm);
-        self.mode_jacobian(tp, y, jp, work);
-        self.mode_jacobian(tm, y, jm, work);
+        if self.cols > 0 {
+            self.mode_jacobian(tp, y, jp, work);
+            self.mode_jacobian(tm, y, jm, work);
+        }
         let (fp, fm) = work.split_at_mut(n);
         self.base.rhs(tp, y, fp);
         self.base.rhs(tm, y, &mut fm[..n]);
@@ -375,7 +402,7 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
             if !rate.is_finite() || rate == 0.0 {
                 return Err(SolverError::Tangential { t, rate });
             }
-            let time_gradient = (0..n).map(|j| -s[j * n + c] / rate).collect();
+            let time_gradient = (0..self.cols).map(|j| -s[j * n + c] / rate).collect();
             self.hit = Some((SectionHit { t, y: y.to_vec(), f, time_gradient }, s.to_vec()));
             return Ok(Transition::Stop);
         }
@@ -412,7 +439,8 @@ pub struct FlowDerivative<M> {
     /// The state there.
     pub y: Vec<f64>,
     /// `∂y(t)/∂y0` at fixed `t` (for a section run: at the hitting time, holding it
-    /// fixed; [`FlowDerivative::return_map_jacobian`] adds how the time moves).
+    /// fixed; [`FlowDerivative::return_map_jacobian`] adds how the time moves);
+    /// `n × 0` from [`flow`], which carries no sensitivities.
     pub jacobian: DenseMatrix,
     /// The section hit, when a section was given.
     pub hit: Option<SectionHit>,
@@ -420,7 +448,8 @@ pub struct FlowDerivative<M> {
     pub switches: Vec<ModeSwitch<M>>,
     /// The mode at the end.
     pub mode: M,
-    /// The method's work (on the augmented system of dimension `n + n²`).
+    /// The method's work (on the augmented system of dimension `n + n²`, or `n`
+    /// from [`flow`]).
     pub stats: Stats,
 }
 
@@ -462,6 +491,42 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
     opts: &Options,
     hybrid: &HybridOptions,
 ) -> Result<FlowDerivative<H::Mode>> {
+    let n = system.dim();
+    flow_with_columns(method, system, t0, y0, t_max, section, scale, opts, hybrid, n)
+}
+
+/// [`flow_derivative`] without the sensitivities: the same flow, switches and
+/// section hit at the cost of the state alone (`jacobian` is `n × 0`, the hit's
+/// `time_gradient` empty), for flows whose derivative is not needed.
+///
+/// # Errors
+/// As [`flow_derivative`].
+pub fn flow<H: HybridSystem + 'static>(
+    method: &str,
+    system: H,
+    t0: f64,
+    y0: &[f64],
+    t_max: f64,
+    section: Option<Section>,
+    scale: Vec<f64>,
+    opts: &Options,
+    hybrid: &HybridOptions,
+) -> Result<FlowDerivative<H::Mode>> {
+    flow_with_columns(method, system, t0, y0, t_max, section, scale, opts, hybrid, 0)
+}
+
+fn flow_with_columns<H: HybridSystem + 'static>(
+    method: &str,
+    system: H,
+    t0: f64,
+    y0: &[f64],
+    t_max: f64,
+    section: Option<Section>,
+    scale: Vec<f64>,
+    opts: &Options,
+    hybrid: &HybridOptions,
+    cols: usize,
+) -> Result<FlowDerivative<H::Mode>> {
     opts.validate_for_state(y0)?;
     validate_interval(t0, t_max)?;
     if y0.len() != system.dim() {
@@ -472,7 +537,7 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
         )));
     }
     let n = y0.len();
-    let var = Variational::new(system, section, scale)?;
+    let var = Variational::with_columns(system, section, scale, cols)?;
     let ya0 = var.initial_state(y0);
     let aug = var.options(opts);
     let mut stepper = registry::build(method, var, t0, &ya0, aug)?;
@@ -480,7 +545,7 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
     let run = run_hybrid(&mut *stepper, t_max, &[], &hopts)?;
     let stats = *stepper.stats();
     let mode = stepper.problem().mode();
-    let mut jacobian = DenseMatrix::zeros(n, n);
+    let mut jacobian = DenseMatrix::zeros(n, cols);
     let (t, y, hit) = match (stepper.problem_mut().hit.take(), section) {
         (Some((hit, s)), _) => {
             jacobian.as_mut_slice().copy_from_slice(&s);

@@ -36,10 +36,11 @@ fn flow(s: &ModelSpec, method: &str, z: &[f64], t: f64, rtol: f64) -> (Vec<f64>,
 /// Largest difference between the variational `∂y(t)/∂y0` and central differences
 /// of the flow (radau5 at rtol 1e-12: its flow is smooth in the initial state to
 /// that level; steps `1e-5` of each component's scale, small against the orbit), relative to
-/// `max(|entry|, scale_i / scale_j)`.
-fn worst_fd_mismatch(s: &ModelSpec, z: &[f64], t: f64) -> f64 {
+/// `max(|entry|, scale_i / scale_j)`; and the difference matrix.
+fn worst_fd_mismatch(s: &ModelSpec, z: &[f64], t: f64) -> (f64, DenseMatrix) {
     let scale = s.build().unwrap().atol_scale;
     let (_, jac) = flow(s, "rodas5p", z, t, 1e-12);
+    let mut fd_jac = DenseMatrix::zeros(z.len(), z.len());
     let mut worst: f64 = 0.0;
     for j in 0..z.len() {
         let h = 1e-5 * scale[j];
@@ -51,10 +52,19 @@ fn worst_fd_mismatch(s: &ModelSpec, z: &[f64], t: f64) -> f64 {
         let (p, m) = (shifted(1.0), shifted(-1.0));
         for i in 0..z.len() {
             let fd = (p[i] - m[i]) / (2.0 * h);
+            fd_jac[(i, j)] = fd;
             worst = worst.max((fd - jac[(i, j)]).abs() / fd.abs().max(scale[i] / scale[j]));
         }
     }
-    worst
+    (worst, fd_jac)
+}
+
+/// Eigenvalues `[re, im]` of `a`, largest modulus first (the order of
+/// `PeriodicOrbit::multipliers`).
+fn eigenvalues(a: &DenseMatrix) -> Vec<[f64; 2]> {
+    let mut ev = stickslip_models::orbits::eigenvalues(a).unwrap();
+    ev.sort_by(|x, y| y[0].hypot(y[1]).total_cmp(&x[0].hypot(x[1])));
+    ev
 }
 
 /// The undamped Coulomb belt: the shooting orbit has the closed-form period
@@ -84,14 +94,29 @@ fn flow_derivatives_agree_with_finite_differences() {
     let g = spec("grinder", &[]);
     let o = periodic_orbit(&g, None, None, &ShootingOptions::default()).unwrap();
     for frac in [0.3, 1.0] {
-        let e = worst_fd_mismatch(&g, &o.state, frac * o.period);
+        let (e, fd) = worst_fd_mismatch(&g, &o.state, frac * o.period);
         assert!(e < 1e-6, "grinder at {frac} T: {e:e}");
+        if frac == 1.0 {
+            assert_same_multipliers(&o.multipliers, &eigenvalues(&fd), "grinder");
+        }
     }
     let b = spec("belt", &[("friction", "falling"), ("c", "0.5")]);
     let ob = periodic_orbit(&b, None, None, &ShootingOptions::default()).unwrap();
     assert!(ob.stick_time > 0.0);
-    let e = worst_fd_mismatch(&b, &ob.state, ob.period);
+    let (e, fd) = worst_fd_mismatch(&b, &ob.state, ob.period);
     assert!(e < 1e-6, "belt: {e:e}");
+    assert_same_multipliers(&ob.multipliers, &eigenvalues(&fd), "belt");
+}
+
+/// The Floquet multipliers of an orbit (eigenvalues of its return map's
+/// Jacobian) against the eigenvalues of the central-difference monodromy
+/// `∂φ_T/∂y0` over one period: the same spectrum (the section's trivial
+/// multiplier 1 is the flow direction's), to 1e-6 in modulus 1.
+fn assert_same_multipliers(shooting: &[[f64; 2]], fd: &[[f64; 2]], what: &str) {
+    assert_eq!(shooting.len(), fd.len());
+    for (a, b) in shooting.iter().zip(fd) {
+        assert!((a[0] - b[0]).hypot(a[1].abs() - b[1].abs()) < 1e-6, "{what}: {shooting:?} vs differences {fd:?}");
+    }
 }
 
 /// The grinder's stick–slip orbit at the defaults (v0 = 1 mm/s, below the
@@ -177,7 +202,13 @@ fn hopf_point_matches_routh_hurwitz() {
 /// Models the layer cannot treat are refused with a reason, not approximated.
 #[test]
 fn unsupported_models_are_refused() {
-    for (name, kv) in [("grinder", vec![("phase", "2")]), ("grinder", vec![("friction", "paper")]), ("hires", vec![])] {
+    let held_dae = vec![("phase", "2"), ("ramp", "hold"), ("t1", "0")];
+    for (name, kv) in [
+        ("grinder", vec![("phase", "2")]),
+        ("grinder", held_dae),
+        ("grinder", vec![("friction", "paper")]),
+        ("hires", vec![]),
+    ] {
         let e = periodic_orbit(&spec(name, &kv), None, None, &ShootingOptions::default()).unwrap_err();
         assert!(matches!(e, stickslip_models::orbits::OrbitError::Unsupported(_)), "{name} {kv:?}: {e}");
     }
@@ -215,4 +246,129 @@ fn grinder_hopf_branch_is_subcritical_and_grazes_where_stable_stick_slip_ends() 
     let sh = ShootingOptions::default();
     let persist = |v: f64| forward_check(&g, "v0", v, &below.state, below.period, 400.0, &sh).unwrap().persists;
     assert!(persist(top * (1.0 - 1e-3)) && !persist(top * (1.0 + 1e-3)));
+}
+
+/// Phase II with the cutting factor held (`ramp=hold`, rigid contact): steady
+/// grinding loses stability at a Hopf point of the three-mass model. The
+/// reference is the Hurwitz determinant `Δ5 = 0` of the characteristic sextic
+/// `det(M s² + C s + K)`, expanded here by polynomial arithmetic (table,
+/// workpiece, wheel; `C` has the friction slope `S'(v0)` on the table and the
+/// cutting slope `r F_st'(v0)` between workpiece and wheel, with `F_st` from
+/// eq. 3 of the paper evaluated literally by `paper_force_mm`), its root in v0
+/// bisected. The one-degree-of-freedom estimate `c1 + S' + r F_st' = 0` of
+/// docs/results.md (0.864 mm/s at r = 0.063) must be close but is not the
+/// reference.
+#[test]
+fn held_ramp_hopf_point_matches_the_hurwitz_determinant() {
+    use stickslip_models::grinder::cutting::paper_force_mm;
+    use stickslip_models::grinder::params::CuttingConstants;
+    let g = spec("grinder", &[("phase", "2"), ("ramp", "hold"), ("t1", "0"), ("formulation", "rigid")]);
+    let h = locate_stability_change(&g, "v0", 3e-4, 1.5e-3, 20).unwrap().unwrap();
+    assert!(h.hopf && h.frequency > 0.0);
+    let num = |k: &str| g.number(k).unwrap();
+    let (m1, m2, m4) = (num("m1"), num("m2"), num("m4"));
+    let (c1, c2, c4, k1, k2, k4) = (num("c1"), num("c2"), num("c4"), num("k1"), num("k2"), num("k4"));
+    let (ab, f0, r) = (num("fric_a") * num("fric_b") * 1e3, num("f0"), num("ramp_level"));
+    let cut = CuttingConstants::default();
+    let p = 2.0 * cut.eps - 1.0;
+    let kc = paper_force_mm(1.0, &cut); // N at 1 mm/s
+    let delta5 = |v: f64| {
+        let slope = -f0 * ab / (1.0 + ab * v).powi(2);
+        let cc = r * p * kc * (v * 1e3).powf(p - 1.0) * 1e3; // d F_st / d v, N s/m
+        let q = |m: f64, c: f64, k: f64| vec![k, c, m]; // k + c s + m s², ascending
+        let e = [
+            [q(m1, c1 + c2 + slope, k1 + k2), q(0.0, -c2, -k2), q(0.0, 0.0, 0.0)],
+            [q(0.0, -c2, -k2), q(m2, c2 + cc, k2), q(0.0, -cc, 0.0)],
+            [q(0.0, 0.0, 0.0), q(0.0, -cc, 0.0), q(m4, cc + c4, k4)],
+        ];
+        let det = sub(
+            &add(&mul(&e[0][0], &sub(&mul(&e[1][1], &e[2][2]), &mul(&e[1][2], &e[2][1]))), &{
+                let t = sub(&mul(&e[1][2], &e[2][0]), &mul(&e[1][0], &e[2][2]));
+                mul(&e[0][1], &t)
+            }),
+            &mul(&e[0][2], &sub(&mul(&e[1][1], &e[2][0]), &mul(&e[1][0], &e[2][1]))),
+        );
+        // Descending coefficients a0 s^6 + ... + a6; Hurwitz matrix H_ij = a_(2j-i).
+        let a: Vec<f64> = det.iter().rev().copied().collect();
+        let n = a.len() - 1;
+        assert_eq!(n, 6);
+        let coef = |k: i64| if (0..=n as i64).contains(&k) { a[k as usize] } else { 0.0 };
+        let mut hm: Vec<Vec<f64>> = (1..n as i64).map(|i| (1..n as i64).map(|j| coef(2 * j - i)).collect()).collect();
+        determinant(&mut hm)
+    };
+    let (mut lo, mut hi) = (3e-4, 1.5e-3);
+    assert!(delta5(lo) * delta5(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if delta5(mid) * delta5(lo) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    assert!((h.value / lo - 1.0).abs() < 1e-10, "{} vs Hurwitz {lo}", h.value);
+    assert!((h.value - 0.864e-3).abs() < 0.05e-3, "{}", h.value);
+    assert!(steady_sliding(&g.with("v0", 1.1 * h.value)).unwrap().leading_real_part() < 0.0);
+    assert!(steady_sliding(&g.with("v0", 0.9 * h.value)).unwrap().leading_real_part() > 0.0);
+}
+
+/// Phase II with the cutting factor held: the stick–slip orbit while grinding at
+/// v0 = 0.5 mm/s (below the Hopf point) has the long-run period of a plain
+/// simulation (rodas5p rtol 1e-12, 2 s ≈ 90 cycles, located on the dense output)
+/// to 1e-9, and sticks as long per cycle.
+#[test]
+fn held_ramp_orbit_matches_the_long_run() {
+    let kv = [("phase", "2"), ("ramp", "hold"), ("t1", "0"), ("formulation", "rigid"), ("v0", "5e-4")];
+    let g = spec("grinder", &kv);
+    let o = periodic_orbit(&g, None, None, &ShootingOptions::default()).unwrap();
+    assert!(o.stable() && o.stick_time > 0.0, "{o:?}");
+    let mut inst = g.build().unwrap();
+    inst.t_end = 2.0;
+    let run_opts = inst.default_options(1e-12);
+    let run = run_model(inst, "rodas5p", run_opts, &[], false).unwrap();
+    let long = cycle_summary(&run.observed).unwrap();
+    assert!((long.period / o.period - 1.0).abs() < 1e-9, "{} vs {}", long.period, o.period);
+    assert!((long.stick_time / o.stick_time - 1.0).abs() < 1e-8, "{} vs {}", long.stick_time, o.stick_time);
+}
+
+fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len().max(b.len())).map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0)).collect()
+}
+
+fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+    add(a, &b.iter().map(|x| -x).collect::<Vec<_>>())
+}
+
+fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut c = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            c[i + j] += x * y;
+        }
+    }
+    c
+}
+
+/// Determinant by Gaussian elimination with partial pivoting (destroys `m`).
+fn determinant(m: &mut [Vec<f64>]) -> f64 {
+    let n = m.len();
+    let mut det = 1.0;
+    for k in 0..n {
+        let p = (k..n).max_by(|&i, &j| m[i][k].abs().total_cmp(&m[j][k].abs())).unwrap();
+        if m[p][k] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            m.swap(p, k);
+            det = -det;
+        }
+        det *= m[k][k];
+        for i in k + 1..n {
+            let f = m[i][k] / m[k][k];
+            for j in k..n {
+                m[i][j] -= f * m[k][j];
+            }
+        }
+    }
+    det
 }

@@ -27,7 +27,10 @@
 //! formulation of the work point would use; [`CuttingLaw::inverse`] provides it.
 //!
 //! The ramp `2 atan(t - t1) / pi` (t in seconds) multiplies the force for `t >= t1`
-//! only; before `t1` the factor is zero (DESIGN 4.1 correction).
+//! only; before `t1` the factor is zero (DESIGN 4.1 correction). With `ramp=hold`
+//! the factor is a constant level from `t1` on instead: the grinding then has a
+//! steady state and periodic orbits, which the growing ramp of eq. 5 does not
+//! allow (`docs/results.md` §2 uses this for the phase-II critical velocity).
 
 use crate::grinder::params::CuttingConstants;
 
@@ -113,28 +116,42 @@ impl CuttingLaw {
     }
 }
 
-/// The ramp of eq. 5 that switches the cutting force on at `t1`.
+/// The ramp of eq. 5 that switches the cutting force on at `t1`, or a level held
+/// from `t1` on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ramp {
     /// Start of cutting \[s\].
     pub t1: f64,
+    /// `Some(r)`: the factor is `r` from `t1` on (`ramp=hold`); `None`: eq. 5.
+    pub hold: Option<f64>,
 }
 
 impl Ramp {
-    /// `2 atan(t - t1) / pi` for `t >= t1`, zero before.
+    /// The ramp of `p` (`ramp` and `ramp_level`).
+    #[must_use]
+    pub fn of(p: &crate::grinder::params::GrinderParams) -> Self {
+        use crate::grinder::params::RampShape;
+        let hold = match p.ramp {
+            RampShape::Atan => None,
+            RampShape::Hold => Some(p.ramp_level),
+        };
+        Self { t1: p.t1, hold }
+    }
+
+    /// `2 atan(t - t1) / pi` (or the held level) for `t >= t1`, zero before.
     #[must_use]
     pub fn value(&self, t: f64) -> f64 {
         if t < self.t1 {
             0.0
         } else {
-            std::f64::consts::FRAC_2_PI * (t - self.t1).atan()
+            self.hold.unwrap_or_else(|| std::f64::consts::FRAC_2_PI * (t - self.t1).atan())
         }
     }
 
-    /// `d/dt` of [`value`](Ramp::value) (the right derivative `2/pi` at `t1`).
+    /// `d/dt` of [`value`](Ramp::value) (the right derivative at `t1`).
     #[must_use]
     pub fn dt(&self, t: f64) -> f64 {
-        if t < self.t1 {
+        if t < self.t1 || self.hold.is_some() {
             0.0
         } else {
             let s = t - self.t1;
@@ -230,7 +247,7 @@ mod tests {
 
     #[test]
     fn ramp_is_zero_before_t1() {
-        let r = Ramp { t1: 0.2 };
+        let r = Ramp { t1: 0.2, hold: None };
         assert_eq!(r.value(0.0), 0.0);
         assert_eq!(r.value(0.199_999), 0.0);
         assert_eq!(r.dt(0.1), 0.0);
@@ -242,5 +259,15 @@ mod tests {
         let h = 1e-6;
         assert!(((r.value(0.7 + h) - r.value(0.7 - h)) / (2.0 * h) - r.dt(0.7)).abs() < 1e-8);
         assert!(r.value(1e6) < 1.0);
+    }
+
+    #[test]
+    fn held_ramp_is_constant_from_t1() {
+        let r = Ramp { t1: 0.2, hold: Some(0.063) };
+        assert_eq!(r.value(0.1), 0.0);
+        assert_eq!(r.value(0.2), 0.063);
+        assert_eq!(r.value(7.0), 0.063);
+        assert_eq!(r.dt(0.3), 0.0);
+        assert!(r.active(0.2) && !r.active(0.19));
     }
 }

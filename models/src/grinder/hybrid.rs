@@ -515,14 +515,21 @@ impl Model for GrinderHybrid {
     fn energy_account(&self) -> Option<&dyn EnergyAccount> {
         Some(self)
     }
-    /// Phase I: the carriage speed `v0` on both positions (the equations see only
-    /// `x0 + v0 t - x1` and `x1 - x2`). Phase II has none: the cutting ramp
-    /// depends on `t` itself.
+    /// The carriage speed `v0` on the table's and the workpiece's positions (the
+    /// equations see only `x0 + v0 t - x1` and `x1 - x2`); the wheel and the work
+    /// point do not drift. Phase II has a drift only with the cutting factor held
+    /// from the start (`ramp=hold`, `t1 = 0`): eq. 5's ramp, or a cut that starts
+    /// later, depends on `t` itself.
     fn drift(&self) -> Option<Vec<f64>> {
-        match &self.body {
-            Body::One(p) => Some(vec![p.table.v0, 0.0, p.table.v0, 0.0]),
-            Body::Two(_) => None,
-        }
+        let mut d = vec![0.0; self.dim()];
+        let v0 = match &self.body {
+            Body::One(p) => p.table.v0,
+            Body::Two(p) if p.ramp.hold.is_some() && self.t1 == Some(0.0) => p.table.v0,
+            Body::Two(_) => return None,
+        };
+        d[0] = v0;
+        d[2] = v0;
+        Some(d)
     }
     fn switches_store_state(&self) -> bool {
         self.memory

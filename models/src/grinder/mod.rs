@@ -30,7 +30,7 @@ use crate::catalog::ModelInstance;
 use crate::error::ModelError;
 use crate::params::{ParamSet, ParamSpec, Range};
 pub use hybrid::GrinderHybrid;
-use params::{ContactKind, Formulation, FrictionKind, GrinderParams, Phase};
+use params::{ContactKind, Formulation, FrictionKind, GrinderParams, Phase, RampShape};
 pub use phase1::{Phase1, PowerBalance, Table, TableFriction};
 pub use phase2::Phase2;
 use stickslip_solvers::OdeProblem;
@@ -86,6 +86,10 @@ mod range {
     pub const CUT_EPS: Range = Range::closed(0.55, 1.0);
     /// Regularisation speed of the cutting law: 1 pm/s to 1 mm/s.
     pub const CUT_V_EPS: Range = Range::closed(1e-12, 1e-3);
+    /// A held cutting factor, at most eq. 5's limit 1 and at least 1e-3: the work
+    /// point of the `dae` formulation is determined through `r F_st'`, which
+    /// vanishes with the factor (phase 1 is the model without cutting).
+    pub const RAMP_LEVEL: Range = Range::closed(1e-3, 1.0);
 }
 
 fn num(key: &'static str, default: f64, unit: &'static str, range: Range, doc: &'static str) -> ParamSpec {
@@ -114,6 +118,7 @@ pub fn specs() -> Vec<ParamSpec> {
             &ContactKind::NAMES,
             "slideway contact: exact (stick/slip modes, held/plateau for friction=paper) or smooth (tanh-regularised, always sliding)",
         ),
+        text("ramp", d.ramp.as_str(), &RampShape::NAMES, "cutting factor from t1: atan (eq. 5) or hold (ramp_level)"),
         num(
             "f0",
             d.f0,
@@ -124,6 +129,7 @@ pub fn specs() -> Vec<ParamSpec> {
         num("v0", d.v0, "m/s", FEED, "carriage velocity"),
         num("x0", d.x0, "m", STRAIN, "initial strain of the carriage spring"),
         num("t1", d.t1, "s", TIME, "start of cutting (ramp 2 atan(t - t1)/pi from t1)"),
+        num("ramp_level", d.ramp_level, "", RAMP_LEVEL, "ramp=hold: the constant cutting factor"),
         num("t_end", d.t_end, "s", END_TIME, "end time"),
         num("m1", d.m1, "kg", MASS, "table mass"),
         num("m2", d.m2, "kg", MASS, "workpiece mass"),
@@ -168,6 +174,7 @@ pub fn params_from_set(set: &mut ParamSet) -> Result<GrinderParams, ModelError> 
     let friction = set.choice("friction")?;
     let formulation = set.choice("formulation")?;
     let contact = set.choice("contact")?;
+    let ramp = set.choice("ramp")?;
     let invalid = |key: &str, v: &str| ModelError::InvalidValue {
         key: key.to_string(),
         reason: format!("'{v}' is not a known value"),
@@ -175,8 +182,10 @@ pub fn params_from_set(set: &mut ParamSet) -> Result<GrinderParams, ModelError> 
     let friction = FrictionKind::parse(&friction).ok_or_else(|| invalid("friction", &friction))?;
     let formulation = Formulation::parse(&formulation).ok_or_else(|| invalid("formulation", &formulation))?;
     let contact = ContactKind::parse(&contact).ok_or_else(|| invalid("contact", &contact))?;
+    let ramp = RampShape::parse(&ramp).ok_or_else(|| invalid("ramp", &ramp))?;
     let mut n = |key: &str| set.number(key);
-    let (f0, v0, x0, t1, t_end) = (n("f0")?, n("v0")?, n("x0")?, n("t1")?, n("t_end")?);
+    let (f0, v0, x0, t1) = (n("f0")?, n("v0")?, n("x0")?, n("t1")?);
+    let (ramp_level, t_end) = (n("ramp_level")?, n("t_end")?);
     let (m1, m2, m3, m4) = (n("m1")?, n("m2")?, n("m3")?, n("m4")?);
     let (c1, c2, c4) = (n("c1")?, n("c2")?, n("c4")?);
     let (k1, k2, k3, k4) = (n("k1")?, n("k2")?, n("k3")?, n("k4")?);
@@ -225,6 +234,8 @@ pub fn params_from_set(set: &mut ParamSet) -> Result<GrinderParams, ModelError> 
         v_reg,
         cutting,
         t1,
+        ramp,
+        ramp_level,
         t_end,
     };
     p.validate()?;

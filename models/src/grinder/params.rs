@@ -31,6 +31,41 @@ impl Phase {
     }
 }
 
+/// The factor on the cutting force from `t1` on: eq. 5's ramp or a held level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RampShape {
+    /// `2 atan(t - t1) / pi` (eq. 5).
+    Atan,
+    /// `ramp_level`, constant: an autonomous grinding model with steady sliding
+    /// and periodic orbits.
+    Hold,
+}
+
+impl RampShape {
+    /// Every accepted spelling.
+    pub const NAMES: [&'static str; 2] = ["atan", "hold"];
+
+    /// The command-line spelling.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RampShape::Atan => "atan",
+            RampShape::Hold => "hold",
+        }
+    }
+
+    /// Parses a command-line spelling.
+    #[must_use]
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "atan" => Some(RampShape::Atan),
+            "hold" => Some(RampShape::Hold),
+            _ => None,
+        }
+    }
+}
+
 /// The friction law of the slideway (DESIGN 4.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -249,6 +284,10 @@ pub struct GrinderParams {
     pub cutting: CuttingConstants,
     /// Start of the cutting force (ramp `2 atan(t - t1)/pi` for `t >= t1`) \[s\].
     pub t1: f64,
+    /// The factor on the cutting force from `t1` on.
+    pub ramp: RampShape,
+    /// The held factor for `ramp = hold` \[-\].
+    pub ramp_level: f64,
     /// Default end of the simulation \[s\].
     pub t_end: f64,
 }
@@ -258,6 +297,10 @@ pub struct GrinderParams {
 /// grinding starts, as in the paper's Fig. 8, where the idle stick–slip is seen
 /// first and dies out once the cutting force has built up.
 pub const DEFAULT_T1: f64 = 0.2;
+
+/// Default held ramp level: the ramp of eq. 5 at 0.1 s of cutting, where the
+/// critical-velocity protocol's phase-II window starts (`docs/results.md` §2).
+pub const DEFAULT_RAMP_LEVEL: f64 = 0.063;
 
 /// Default end time \[s\]: in phase I about 18 stick–slip periods after the first
 /// slip (exact falling law: period 0.02417 s); in phase II 0.3 s of cutting, enough
@@ -303,6 +346,8 @@ impl Default for GrinderParams {
             v_reg: 1e-6,
             cutting: CuttingConstants::default(),
             t1: DEFAULT_T1,
+            ramp: RampShape::Atan,
+            ramp_level: DEFAULT_RAMP_LEVEL,
             t_end: DEFAULT_T_END,
         }
     }
@@ -338,7 +383,7 @@ impl GrinderParams {
     pub fn validate(&self) -> Result<(), ModelError> {
         let specs = crate::grinder::specs();
         let c = &self.cutting;
-        let all: [(&str, f64); 35] = [
+        let all: [(&str, f64); 36] = [
             ("m1", self.m1),
             ("m2", self.m2),
             ("m3", self.m3),
@@ -373,6 +418,7 @@ impl GrinderParams {
             ("cut_eps", c.eps),
             ("cut_v_eps", c.v_eps),
             ("t1", self.t1),
+            ("ramp_level", self.ramp_level),
             ("t_end", self.t_end),
         ];
         for (key, v) in all {

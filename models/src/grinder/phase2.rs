@@ -94,7 +94,7 @@ impl Phase2 {
         Ok(Self {
             table: Table::from_params(p),
             cut: CuttingLaw::new(&p.cutting),
-            ramp: Ramp { t1: p.t1 },
+            ramp: Ramp::of(p),
             m3: p.m3,
             m4: p.m4,
             c4: p.c4,

@@ -191,14 +191,14 @@ impl Scaled<'_> {
         let (p, z) = (self.param(u), self.state(u));
         let spec_p = self.spec.with(self.key, p);
         let sh = &self.opts.shooting;
-        let (frame, fl) = section_flow(&spec_p, &z, 0.25 * period, 10.0 * period, sh)?;
+        let (frame, fl) = section_flow(&spec_p, &z, 0.25 * period, 10.0 * period, sh, true)?;
         let r = residual(&frame, &fl, &z);
         let res = frame.scaled_norm(&r, &z);
         let dp = fl.return_map_jacobian(&frame.drift);
         let sp = self.sigma[n];
         let h = 1e-6 * sp;
         let shifted = |q: f64| -> Result<Vec<f64>> {
-            let (fr, f) = section_flow(&self.spec.with(self.key, q), &z, 0.25 * period, 10.0 * period, sh)?;
+            let (fr, f) = section_flow(&self.spec.with(self.key, q), &z, 0.25 * period, 10.0 * period, sh, false)?;
             Ok(residual(&fr, &f, &z))
         };
         let (rp, rm) = (shifted(p + h)?, shifted(p - h)?);

@@ -139,7 +139,8 @@ impl Prepared {
         let drift = inst.problem.drift().ok_or_else(|| {
             OrbitError::Unsupported(format!(
                 "model '{name}' with these settings depends on time itself (phase 2's cutting ramp): \
-                 it has no steady sliding and no periodic orbit"
+                 it has no steady sliding and no periodic orbit; hold the cutting factor from the start \
+                 with --set ramp=hold --set ramp_level=R --set t1=0"
             ))
         })?;
         if inst.problem.switches_store_state() {
@@ -150,7 +151,8 @@ impl Prepared {
         }
         if !inst.problem.mass().is_identity() {
             return Err(OrbitError::Unsupported(format!(
-                "model '{name}' is a DAE here; orbits need an ODE formulation"
+                "model '{name}' is a DAE here; orbits need an ODE formulation (the grinder: \
+                 --set formulation=rigid or regularized)"
             )));
         }
         let scale = inst.atol_scale.iter().map(|&s| if s > 0.0 && s.is_finite() { s } else { 1.0 }).collect();
@@ -181,13 +183,25 @@ impl Frame {
         }
     }
 
-    /// Options at `rtol` with the model's absolute-tolerance rule (`atol_i = rtol scale_i`).
-    pub fn options(&self, rtol: f64) -> stickslip_solvers::Options {
-        stickslip_solvers::Options {
+    /// The flows' solver options: `rtol`, the given `atol` or the model's
+    /// absolute-tolerance rule (`atol_i = rtol scale_i`), then the solver settings.
+    pub fn options(&self, opts: &shooting::ShootingOptions) -> Result<stickslip_solvers::Options> {
+        use stickslip_solvers::Atol;
+        let rtol = opts.rtol;
+        let mut o = stickslip_solvers::Options {
             rtol,
-            atol: stickslip_solvers::Atol::Vector(self.scale.iter().map(|s| rtol * s).collect()),
+            atol: opts.atol.map_or_else(|| Atol::Vector(self.scale.iter().map(|s| rtol * s).collect()), Atol::Scalar),
             ..stickslip_solvers::Options::default()
+        };
+        for (k, v) in &opts.solver {
+            o.set(k, v).map_err(|e| OrbitError::InvalidInput(format!("solver option {k}={v}: {e}")))?;
         }
+        o.validate(self.drift.len()).map_err(|e| OrbitError::InvalidInput(e.to_string()))?;
+        if let Some(a) = opts.atol.filter(|&a| a <= 0.0) {
+            // An orbit's components pass through zero, where rtol alone weighs nothing.
+            return Err(OrbitError::InvalidInput(format!("atol must be > 0 for orbits, got {a}")));
+        }
+        Ok(o)
     }
 
     /// `max_i |r_i| / (|z_i| + scale_i)`: a residual in units of each component's size.
@@ -197,7 +211,10 @@ impl Frame {
 }
 
 /// Eigenvalues of the square matrix `a` as `[re, im]`, largest real part first.
-pub(crate) fn eigenvalues(a: &stickslip_solvers::DenseMatrix) -> Result<Vec<[f64; 2]>> {
+///
+/// # Errors
+/// [`OrbitError::Unsupported`] when faer's eigenvalue solver fails.
+pub fn eigenvalues(a: &stickslip_solvers::DenseMatrix) -> Result<Vec<[f64; 2]>> {
     let n = a.nrows();
     let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
     let ev = m.eigenvalues().map_err(|e| OrbitError::Unsupported(format!("eigenvalue solver failed: {e:?}")))?;

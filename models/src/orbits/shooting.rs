@@ -15,15 +15,20 @@ use super::{eigenvalues, Frame, ModelSpec, OrbitError, Prepared, Result};
 use crate::contact::ContactMode;
 use crate::run::run_model;
 use stickslip_solvers::linalg::Lu;
-use stickslip_solvers::{flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem, SolverError};
+use stickslip_solvers::{flow, flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem, SolverError};
 
 /// How to compute a periodic orbit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShootingOptions {
     /// Registered method for the flows.
     pub method: String,
-    /// Relative tolerance of the flows (absolute: the model's rule).
+    /// Relative tolerance of the flows.
     pub rtol: f64,
+    /// Absolute tolerance of every component; `None`: the model's rule.
+    pub atol: Option<f64>,
+    /// Solver options `key = value` ([`stickslip_solvers::Options::set`]: `h_max`,
+    /// `bdf.max_order`, ...), applied in order after the tolerances.
+    pub solver: Vec<(String, String)>,
     /// Newton iterations allowed.
     pub max_iterations: usize,
     /// Return-map iterations before Newton when starting from the model's initial
@@ -33,7 +38,7 @@ pub struct ShootingOptions {
 
 impl Default for ShootingOptions {
     fn default() -> Self {
-        Self { method: "rodas5p".into(), rtol: 1e-10, max_iterations: 20, settle: 3 }
+        Self { method: "rodas5p".into(), rtol: 1e-10, atol: None, solver: Vec::new(), max_iterations: 20, settle: 3 }
     }
 }
 
@@ -86,19 +91,22 @@ impl PeriodicOrbit {
     }
 }
 
-/// One flow from `z` (at the model's initial time) to the section; the model's
-/// frame (drift, scales) with it.
+/// One flow from `z` (at the model's initial time) to the section, with its
+/// sensitivities if `sensitivities` (else the state alone, `n` times cheaper);
+/// the model's frame (drift, scales) with it.
 pub(crate) fn section_flow(
     spec: &ModelSpec,
     z: &[f64],
     min_time: f64,
     t_max: f64,
     opts: &ShootingOptions,
+    sensitivities: bool,
 ) -> Result<(Frame, FlowDerivative<ContactMode>)> {
     let (problem, frame) = Prepared::new(spec)?.split();
     let t0 = frame.t0;
     let section = frame.section(t0 + min_time);
-    let fl = flow_derivative(
+    let integrate = if sensitivities { flow_derivative } else { flow };
+    let fl = integrate(
         &opts.method,
         problem,
         t0,
@@ -106,7 +114,7 @@ pub(crate) fn section_flow(
         t0 + t_max,
         Some(section),
         frame.scale.clone(),
-        &frame.options(opts.rtol),
+        &frame.options(opts)?,
         &HybridOptions::default(),
     )?;
     Ok((frame, fl))
@@ -152,7 +160,7 @@ pub fn periodic_orbit(
         None => {
             let mut z = prep0.inst.y0.clone();
             for k in 0..=opts.settle {
-                let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts).map_err(|e| match e {
+                let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts, false).map_err(|e| match e {
                     OrbitError::Solver(SolverError::SectionNotReached { t }) if k == 0 => {
                         OrbitError::NotAnOrbit(format!(
                         "the motion from the model's initial state did not reach the section (the sliding velocity \
@@ -171,7 +179,7 @@ pub fn periodic_orbit(
     let mut newton = Vec::new();
     let mut lu = Lu::new(n);
     for _ in 0..=opts.max_iterations {
-        let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts)?;
+        let (frame, fl) = section_flow(spec, &z, min_time, t_max, opts, true)?;
         let r = residual(&frame, &fl, &z);
         let res = frame.scaled_norm(&r, &z);
         newton.push(res);
