@@ -52,7 +52,7 @@ struct Hysteresis {
     stable_end: f64,
     below: ForwardOut,
     above: ForwardOut,
-    /// Stick–slip persists below and dies out above: the end is bracketed.
+    /// The oscillation persists below and dies out above: the end is bracketed.
     brackets: bool,
 }
 
@@ -62,6 +62,7 @@ struct ForwardOut {
     duration_s: f64,
     stick_fraction: f64,
     amplitude: f64,
+    amplitude_start: f64,
     persists: bool,
 }
 
@@ -72,6 +73,7 @@ impl From<ForwardCheck> for ForwardOut {
             duration_s: c.duration,
             stick_fraction: c.stick_fraction,
             amplitude: c.amplitude,
+            amplitude_start: c.amplitude_start,
             persists: c.persists,
         }
     }
@@ -267,58 +269,10 @@ fn chart(
     label: &str,
     caption: String,
 ) -> Chart {
-    let mut panel = Panel::new(label, "amplitude of the sliding velocity [mm/s] (half peak to peak)");
-    // Stable runs solid, unstable dashed.
-    let flush = |run: &mut Vec<(f64, f64)>, stable: Option<bool>, panel: &mut Panel| {
-        if let Some(st) = stable.filter(|_| run.len() > 1) {
-            let label = if st { "stable orbits" } else { "unstable orbits" };
-            let first = !panel.series.iter().any(|s| s.label == label);
-            panel.series.push(Series {
-                label: if first { label.to_string() } else { String::new() },
-                points: run.clone(),
-                color: colors::BLUE,
-                style: if st { Style::Line } else { Style::Dashed },
-            });
-        }
-        run.clear();
-    };
-    for branch in branches {
-        let mut run: Vec<(f64, f64)> = Vec::new();
-        let mut run_stable = None;
-        // Points in parameter order of the branch as computed (arclength order),
-        // special points placed by parameter between their neighbours.
-        let mut pts: Vec<&BranchPoint> = branch.points.iter().collect();
-        if let Some(first) = pts.first().map(|p| p.param) {
-            let last = pts.last().map_or(first, |p| p.param);
-            let up = last >= first;
-            pts.sort_by(|a, b| if up { a.param.total_cmp(&b.param) } else { b.param.total_cmp(&a.param) });
-        }
-        for p in pts {
-            let amp = p.orbit.as_ref().map_or(0.0, |o| o.amplitude()) * 1e3;
-            let st = p.orbit.as_ref().map(|o| o.stable());
-            let xy = (p.param * scale, amp);
-            if st.is_some() && run_stable.is_some() && st != run_stable {
-                let last = run.last().copied();
-                flush(&mut run, run_stable, &mut panel);
-                run.extend(last);
-            }
-            if st.is_some() {
-                run_stable = st;
-            }
-            run.push(xy);
-        }
-        flush(&mut run, run_stable, &mut panel);
-    }
-    for (value, name, color) in [
-        (marks.hopf, "Hopf", colors::RED),
-        (marks.grazing, "grazing", colors::GREEN),
-        (marks.fold, "fold", colors::ORANGE),
-        (marks.period_doubling, "period doubling", colors::PURPLE),
-    ] {
-        if let Some(v) = value {
-            panel.vlines.push(VLine { x: v * scale, label: format!("{name} {}", sig(v * scale)), color, dashed: true });
-        }
-    }
+    let y_label = "amplitude of the sliding velocity [mm/s] (half peak to peak)";
+    let mut panel = Panel::new(label, y_label);
+    add_branches(&mut panel, branches, scale, None);
+    add_marks(&mut panel, marks, scale);
     let pick = |steady: bool| -> Vec<(f64, f64)> {
         sweep
             .iter()
@@ -349,12 +303,91 @@ fn chart(
         });
     }
     panel.legend = Legend::UpperRight;
+    let mut panels = vec![panel];
+    if let Some(window) = zoom_window(branches, marks) {
+        let mut zoom = Panel::new(&format!("{label} (zoom on the special points)"), y_label);
+        add_branches(&mut zoom, branches, scale, Some(window));
+        add_marks(&mut zoom, marks, scale);
+        zoom.legend = Legend::UpperRight;
+        panels.push(zoom);
+    }
+    let size = (900, if panels.len() > 1 { 1000 } else { 600 });
     Chart {
         title: "Periodic orbits of the stick-slip system: branch, stability, special points".into(),
         caption,
-        panels: vec![panel],
-        size: (900, 600),
+        panels,
+        size,
     }
+}
+
+/// The branches as stable (solid) and unstable (dashed) runs, in arclength order
+/// (a branch through a fold comes back over the same parameters); with a
+/// `window`, only the points inside it.
+fn add_branches(panel: &mut Panel, branches: &[&Branch], scale: f64, window: Option<(f64, f64)>) {
+    let flush = |run: &mut Vec<(f64, f64)>, stable: Option<bool>, panel: &mut Panel| {
+        if let Some(st) = stable.filter(|_| run.len() > 1) {
+            let label = if st { "stable orbits" } else { "unstable orbits" };
+            let first = !panel.series.iter().any(|s| s.label == label);
+            panel.series.push(Series {
+                label: if first { label.to_string() } else { String::new() },
+                points: run.clone(),
+                color: colors::BLUE,
+                style: if st { Style::Line } else { Style::Dashed },
+            });
+        }
+        run.clear();
+    };
+    let inside = |p: f64| window.is_none_or(|(a, b)| (a..=b).contains(&p));
+    for branch in branches {
+        let mut run: Vec<(f64, f64)> = Vec::new();
+        let mut run_stable = None;
+        for p in &branch.points {
+            if !inside(p.param) {
+                flush(&mut run, run_stable, panel);
+                continue;
+            }
+            let amp = p.orbit.as_ref().map_or(0.0, |o| o.amplitude()) * 1e3;
+            let st = p.orbit.as_ref().map(|o| o.stable());
+            let xy = (p.param * scale, amp);
+            if st.is_some() && run_stable.is_some() && st != run_stable {
+                let last = run.last().copied();
+                flush(&mut run, run_stable, panel);
+                run.extend(last);
+            }
+            if st.is_some() {
+                run_stable = st;
+            }
+            run.push(xy);
+        }
+        flush(&mut run, run_stable, panel);
+    }
+}
+
+fn add_marks(panel: &mut Panel, marks: &Marks, scale: f64) {
+    for (value, name, color) in [
+        (marks.hopf, "Hopf", colors::RED),
+        (marks.grazing, "grazing", colors::GREEN),
+        (marks.fold, "fold", colors::ORANGE),
+        (marks.period_doubling, "period doubling", colors::PURPLE),
+    ] {
+        if let Some(v) = value {
+            panel.vlines.push(VLine { x: v * scale, label: format!("{name} {}", sig(v * scale)), color, dashed: true });
+        }
+    }
+}
+
+/// A parameter window around the special points when they crowd into less than
+/// a tenth of the branches' range (the held-ramp grinder's Hopf point and fold
+/// lie 0.6 % apart): their span, widened by itself on each side.
+fn zoom_window(branches: &[&Branch], marks: &Marks) -> Option<(f64, f64)> {
+    let special: Vec<f64> =
+        [marks.hopf, marks.grazing, marks.fold, marks.period_doubling].into_iter().flatten().collect();
+    let params = || branches.iter().flat_map(|b| b.points.iter().map(|p| p.param));
+    let range = params().fold(f64::NEG_INFINITY, f64::max) - params().fold(f64::INFINITY, f64::min);
+    let lo = special.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = special.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let span = (hi - lo).max(1e-3 * lo.abs());
+    (special.len() >= 2 && range.is_finite() && span < 0.1 * range).then(|| (lo - span, hi + span))
 }
 
 /// Seven significant digits, for labels.

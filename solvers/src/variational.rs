@@ -315,29 +315,43 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         true
     }
 
-    /// `∂f/∂t` of both parts by central differences in `t`.
+    /// `∂f/∂t` of both parts: the system's own for the state if it has one, else
+    /// (and always for the sensitivities, `∂J/∂t S`) the second-order one-sided
+    /// difference `(−3 g(t) + 4 g(t + h) − g(t + 2h)) / 2h`, forward in time.
+    /// One-sided because integration runs forward and a flow starts at its `t0`,
+    /// often a breakpoint of the vector field (the cutting onset `t1 = 0` of the
+    /// held ramp): a step from `t` samples only times at or after `t`, and central
+    /// differences there straddle the jump (they made Rodas5P take 3504 steps
+    /// instead of 207 over one period of the held-ramp grinder).
     fn time_derivative(&self, t: f64, ya: &[f64], out: &mut [f64]) -> bool {
         let n = self.n;
         let (y, s) = ya.split_at(n);
         let mut sc = self.scratch.borrow_mut();
-        let Scratch { jp, jm, work, .. } = &mut *sc;
+        let Scratch { jac, jp, jm, work, .. } = &mut *sc;
         let h = DIFF_STEP * t.abs().max(1.0);
-        let (tp, tm) = (t + h, t - h);
-        let inv = 1.0 / (tp - tm);
-        if self.cols > 0 {
-            self.mode_jacobian(tp, y, jp, work);
-            self.mode_jacobian(tm, y, jm, work);
-        }
-        let (fp, fm) = work.split_at_mut(n);
-        self.base.rhs(tp, y, fp);
-        self.base.rhs(tm, y, &mut fm[..n]);
+        let (t1, t2) = (t + h, t + 2.0 * h);
+        // `t1 - t` rounded, so the weights match the times actually used.
+        let inv = 1.0 / (2.0 * (t1 - t));
         let (dy, ds) = out.split_at_mut(n);
-        for i in 0..n {
-            dy[i] = (fp[i] - fm[i]) * inv;
+        if self.cols > 0 {
+            self.mode_jacobian(t, y, jac, work);
+            self.mode_jacobian(t1, y, jp, work);
+            self.mode_jacobian(t2, y, jm, work);
+            for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
+                for (i, d) in dsj.iter_mut().enumerate() {
+                    let row: f64 = (0..n).map(|l| (4.0 * jp[(i, l)] - 3.0 * jac[(i, l)] - jm[(i, l)]) * sj[l]).sum();
+                    *d = row * inv;
+                }
+            }
         }
-        for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
+        if !self.base.time_derivative(t, y, dy) {
+            let (f0, rest) = work.split_at_mut(n);
+            let (f1, f2) = rest.split_at_mut(n);
+            self.base.rhs(t, y, f0);
+            self.base.rhs(t1, y, f1);
+            self.base.rhs(t2, y, f2);
             for i in 0..n {
-                dsj[i] = (0..n).map(|l| (jp[(i, l)] - jm[(i, l)]) * sj[l]).sum::<f64>() * inv;
+                dy[i] = (4.0 * f1[i] - 3.0 * f0[i] - f2[i]) * inv;
             }
         }
         true

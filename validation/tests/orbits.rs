@@ -232,8 +232,17 @@ fn grinder_hopf_branch_is_subcritical_and_grazes_where_stable_stick_slip_ends() 
     let hopf = branch.hopf.unwrap();
     let orbits: Vec<_> = branch.points.iter().filter_map(|p| p.orbit.as_ref().map(|o| (p.param, o))).collect();
     assert!(orbits.len() > 5);
-    // Subcritical: the orbits without stick lie above the Hopf point and are unstable.
-    let slip: Vec<_> = orbits.iter().filter(|(_, o)| o.stick_time == 0.0).collect();
+    // Subcritical: the orbits without stick lie above the Hopf point and are
+    // unstable. The located grazing points are left out: there the monodromy jumps
+    // (3.59 from the sliding side, 0.11 from the sticking side), so the computed
+    // multipliers of an orbit at the graze are either one-sided limit.
+    let slip: Vec<_> = branch
+        .points
+        .iter()
+        .filter(|p| p.point_type.is_none())
+        .filter_map(|p| p.orbit.as_ref().map(|o| (p.param, o)))
+        .filter(|(_, o)| o.stick_time == 0.0)
+        .collect();
     assert!(slip.len() > 5);
     for (p, o) in &slip {
         assert!(*p > hopf && !o.stable(), "v0 {p}: stable {}", o.stable());
@@ -329,6 +338,50 @@ fn held_ramp_orbit_matches_the_long_run() {
     let long = cycle_summary(&run.observed).unwrap();
     assert!((long.period / o.period - 1.0).abs() < 1e-9, "{} vs {}", long.period, o.period);
     assert!((long.stick_time / o.stick_time - 1.0).abs() < 1e-8, "{} vs {}", long.stick_time, o.stick_time);
+}
+
+/// Phase II with the cutting factor held at 0.063 (rigid contact): unlike phase
+/// I, the branch from the (subcritical) Hopf point of steady grinding turns at a
+/// smooth fold above it, where the largest non-trivial Floquet multiplier passes
+/// through +1 (the defining property of a fold of cycles, checked on the located
+/// point); below the fold the orbits are stable and slide throughout, down to a
+/// grazing below the Hopf point where they start to stick. The fold is checked
+/// independently by forward runs started on the last stable orbit: the
+/// oscillation keeps its amplitude 0.1 % below the fold and decays 0.1 % above.
+#[test]
+fn held_ramp_branch_folds_smoothly_above_the_hopf_point() {
+    use stickslip_models::orbits::continuation::{continue_from_hopf, ContinuationOptions, PointType};
+    use stickslip_models::orbits::shooting::forward_check;
+    let g = spec("grinder", &[("phase", "2"), ("ramp", "hold"), ("t1", "0"), ("formulation", "rigid")]);
+    let branch =
+        continue_from_hopf(&g, "v0", 8e-4, 9e-4, &ContinuationOptions::default(), &mut |_| {}).unwrap().unwrap();
+    let (hopf, fold) = (branch.hopf.unwrap(), branch.fold.unwrap());
+    assert!(hopf < fold && fold < 1.01 * hopf, "hopf {hopf}, fold {fold}");
+    let at_fold = branch.points.iter().find(|p| p.point_type == Some(PointType::Fold)).unwrap();
+    let m = at_fold.orbit.as_ref().unwrap().multiplier_max;
+    assert!((m - 1.0).abs() < 1e-2, "largest multiplier at the fold {m}");
+    let grazing = branch.grazing.unwrap();
+    assert!(grazing < hopf, "grazing {grazing}, hopf {hopf}");
+    for p in branch.points.iter().filter(|p| p.point_type.is_none()) {
+        let o = p.orbit.as_ref().unwrap();
+        if p.param > hopf {
+            continue; // both sides of the fold: stable and unstable orbits
+        }
+        assert!(o.stable(), "v0 {}: multiplier {}", p.param, o.multiplier_max);
+        assert_eq!(o.stick_time > 0.0, p.param < grazing, "v0 {}: stick {}", p.param, o.stick_time);
+    }
+    let last_stable = branch
+        .points
+        .iter()
+        .filter_map(|p| p.orbit.as_ref().filter(|o| o.stable() && p.point_type.is_none()).map(|o| (p.param, o)))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap()
+        .1;
+    let sh = ShootingOptions::default();
+    let check = |v: f64| forward_check(&g, "v0", v, &last_stable.state, last_stable.period, 400.0, &sh).unwrap();
+    let (below, above) = (check(fold * (1.0 - 1e-3)), check(fold * (1.0 + 1e-3)));
+    assert!(below.persists && below.stick_fraction == 0.0, "{below:?}");
+    assert!(!above.persists && above.amplitude < 0.2 * above.amplitude_start, "{above:?}");
 }
 
 fn add(a: &[f64], b: &[f64]) -> Vec<f64> {

@@ -395,13 +395,12 @@ pub fn continue_from_hopf(
         v.iter_mut().for_each(|x| *x /= norm);
     };
     unit(&mut line);
-    // The first orbit's velocity amplitude: a few times the smallest the branch keeps.
-    let amplitude = 4.0 * opts.min_amplitude * v_scale;
-    let mut dir: Vec<f64> = d.iter().zip(&sc.sigma).map(|(v, s)| amplitude * v / s).collect();
-    dir.push(0.0);
+    // The eigen-direction per unit of velocity amplitude.
+    let mut eig: Vec<f64> = d.iter().zip(&sc.sigma).map(|(v, s)| v / s).collect();
+    eig.push(0.0);
     let mut u_eq: Vec<f64> = eq.state.iter().zip(&sc.sigma).map(|(z, s)| z / s).collect();
     u_eq.push(h.value / sc.sigma[n]);
-    let pred: Vec<f64> = u_eq.iter().zip(&dir).map(|(u, t)| u + t).collect();
+    let mut dir = eig.clone();
     let along: f64 = dir.iter().zip(&line).map(|(a, b)| a * b).sum();
     dir.iter_mut().zip(&line).for_each(|(a, b)| *a -= along * b);
     unit(&mut dir);
@@ -411,13 +410,42 @@ pub fn continue_from_hopf(
     let hopf = BranchPoint { param: h.value, orbit: None, period, point_type: Some(PointType::Hopf), uncertainty: 0.0 };
     progress(&hopf);
     branch.points.push(hopf);
-    let (first, _) = sc.correct(&pred, &dir, period)?;
+    let (first, _) = first_orbit(&sc, &u_eq, &eig, &dir, opts.min_amplitude * v_scale, period)?;
     let p = sc.param(&first.u);
     let pt = BranchPoint::of(p, first.orbit.clone(), None);
     progress(&pt);
     branch.points.push(pt);
     trace(&sc, first, (lo, hi), v_scale, &mut branch, progress)?;
     Ok(Some(branch))
+}
+
+/// Amplitudes of the first orbit off the Hopf point, in units of the smallest
+/// the branch keeps: a few times that, and larger where the monodromy of so small
+/// an orbit is too inaccurate to be described (its flow direction is a
+/// difference of nearly equal states; seen on the held-ramp grinder for some
+/// intervals at rtol 1e-10).
+const FIRST_AMPLITUDES: [f64; 3] = [4.0, 16.0, 64.0];
+
+/// The first orbit of the branch from the Hopf point: predicted at `u_eq +
+/// a eig` for the amplitudes [`FIRST_AMPLITUDES`] times `unit`, corrected in the
+/// plane normal to `dir`.
+fn first_orbit(
+    sc: &Scaled<'_>,
+    u_eq: &[f64],
+    eig: &[f64],
+    dir: &[f64],
+    unit: f64,
+    period: f64,
+) -> Result<(Point, usize)> {
+    let mut last = None;
+    for a in FIRST_AMPLITUDES {
+        let pred: Vec<f64> = u_eq.iter().zip(eig).map(|(u, e)| u + a * unit * e).collect();
+        match sc.correct(&pred, dir, period) {
+            Err(e @ OrbitError::NotAnOrbit(_)) => last = Some(e),
+            other => return other,
+        }
+    }
+    Err(last.expect("FIRST_AMPLITUDES is not empty"))
 }
 
 impl Branch {

@@ -304,7 +304,7 @@ pub(crate) fn finish(
     })
 }
 
-/// A forward run started on an orbit's section state: does the stick–slip persist?
+/// A forward run started on an orbit's section state: does the oscillation persist?
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ForwardCheck {
     /// The parameter value of the run.
@@ -315,14 +315,24 @@ pub struct ForwardCheck {
     pub stick_fraction: f64,
     /// Half the peak-to-peak range of the sliding velocity over that window.
     pub amplitude: f64,
-    /// Whether the body still sticks in that window.
+    /// The same over the first 10 % of the run (near the orbit it started on).
+    pub amplitude_start: f64,
+    /// Whether the oscillation is still there in the last window: the body still
+    /// sticks, or the amplitude kept at least half its start
+    /// ([`PERSISTENT_AMPLITUDE`]). The second case is the stable pure-slip
+    /// oscillation below a smooth fold (grinder phase II with the ramp held),
+    /// which never sticks; above a fold the run decays onto steady sliding.
     pub persists: bool,
 }
 
+/// Fraction of its starting amplitude an oscillation that never sticks must keep
+/// to count as persisting ([`ForwardCheck::persists`]).
+pub const PERSISTENT_AMPLITUDE: f64 = 0.5;
+
 /// Runs the model with `key = value` from the section state `z` for `periods`
 /// times `period` with the shooting's method and tolerance, and reports whether
-/// it still sticks over the last 40 % of the run (the hysteresis test of a fold:
-/// started on the orbit, stick–slip persists just below the fold and dies out
+/// the oscillation persists over the last 40 % of the run (the hysteresis test
+/// of a fold: started on the orbit, it persists just below the fold and dies out
 /// just above it).
 ///
 /// # Errors
@@ -355,12 +365,15 @@ pub fn forward_check(
     let run = run_model(inst, &opts.method, run_opts, &[], false)?;
     let (a, b) = (t0 + 0.6 * duration, t0 + duration);
     let stuck = run.observed.time_in(ContactMode::Stick, a, b);
-    let (lo, hi) = run.observed.velocity_range(a, b).unwrap_or((0.0, 0.0));
+    let half_range = |a: f64, b: f64| run.observed.velocity_range(a, b).map_or(0.0, |(lo, hi)| 0.5 * (hi - lo));
+    let amplitude = half_range(a, b);
+    let amplitude_start = half_range(t0, t0 + 0.1 * duration);
     Ok(ForwardCheck {
         param: value,
         duration,
         stick_fraction: stuck / (b - a),
-        amplitude: 0.5 * (hi - lo),
-        persists: stuck > 0.0,
+        amplitude,
+        amplitude_start,
+        persists: stuck > 0.0 || amplitude >= PERSISTENT_AMPLITUDE * amplitude_start,
     })
 }
