@@ -387,7 +387,7 @@ fn zoom_window(branches: &[&Branch], marks: &Marks) -> Option<(f64, f64)> {
     let lo = special.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = special.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let span = (hi - lo).max(1e-3 * lo.abs());
-    (special.len() >= 2 && range.is_finite() && span < 0.1 * range).then(|| (lo - span, hi + span))
+    (special.len() >= 2 && range.is_finite() && span < 0.1 * range).then_some((lo - span, hi + span))
 }
 
 /// Seven significant digits, for labels.
