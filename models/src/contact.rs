@@ -91,6 +91,9 @@ impl<P: OdeProblem> OdeProblem for Smooth<P> {
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         self.0.suppressed_algebraic_components()
     }
+    fn nonnegative_components(&self) -> Vec<bool> {
+        self.0.nonnegative_components()
+    }
 }
 
 impl<P> EventSet for Smooth<P> {

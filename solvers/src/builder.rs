@@ -108,6 +108,9 @@ pub enum BuildError {
     /// not algebraic).
     #[error("suppressed algebraic components: {0}")]
     Suppressed(String),
+    /// A component declared non-negative is out of range, or negative at `t0`.
+    #[error("non-negative components: {0}")]
+    Nonnegative(String),
     /// A closure panicked when evaluated once at `(t0, y0)`, typically by writing
     /// outside the vector or matrix it was given.
     #[error("the {which} closure panicked at (t0, y0) (does it index beyond dimension {dim}?): {message}")]
@@ -137,6 +140,7 @@ pub struct FnProblem<F = RhsFn, J = JacobianFn, T = TimeDerivativeFn> {
     mass: Mass,
     autonomous: bool,
     suppressed: Vec<bool>,
+    nonnegative: Vec<bool>,
 }
 
 impl<F, J, T> std::fmt::Debug for FnProblem<F, J, T> {
@@ -148,6 +152,7 @@ impl<F, J, T> std::fmt::Debug for FnProblem<F, J, T> {
             .field("mass", &self.mass)
             .field("autonomous", &self.autonomous)
             .field("suppressed", &self.suppressed)
+            .field("nonnegative", &self.nonnegative)
             .finish_non_exhaustive()
     }
 }
@@ -205,6 +210,9 @@ where
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         self.suppressed.clone()
     }
+    fn nonnegative_components(&self) -> Vec<bool> {
+        self.nonnegative.clone()
+    }
 }
 
 /// Builds an [`Ivp`] from closures (see the [module docs](self) for an example).
@@ -222,6 +230,7 @@ pub struct OdeBuilder<F = RhsFn, J = JacobianFn, T = TimeDerivativeFn> {
     mass: Mass,
     autonomous: bool,
     suppressed: Vec<usize>,
+    nonnegative: Vec<usize>,
 }
 
 impl Default for OdeBuilder {
@@ -243,6 +252,7 @@ impl OdeBuilder {
             mass: Mass::Identity,
             autonomous: false,
             suppressed: Vec::new(),
+            nonnegative: Vec::new(),
         }
     }
 }
@@ -267,6 +277,7 @@ impl<F, J, T> OdeBuilder<F, J, T> {
             mass: self.mass,
             autonomous: self.autonomous,
             suppressed: self.suppressed,
+            nonnegative: self.nonnegative,
         }
     }
 
@@ -282,6 +293,7 @@ impl<F, J, T> OdeBuilder<F, J, T> {
             mass: self.mass,
             autonomous: self.autonomous,
             suppressed: self.suppressed,
+            nonnegative: self.nonnegative,
         }
     }
 
@@ -297,6 +309,7 @@ impl<F, J, T> OdeBuilder<F, J, T> {
             mass: self.mass,
             autonomous: self.autonomous,
             suppressed: self.suppressed,
+            nonnegative: self.nonnegative,
         }
     }
 
@@ -323,6 +336,13 @@ impl<F, J, T> OdeBuilder<F, J, T> {
     /// `IDASetSuppressAlg`; see [`OdeProblem::suppressed_algebraic_components`]).
     pub fn suppress_algebraic(mut self, components: impl AsRef<[usize]>) -> Self {
         self.suppressed = components.as_ref().to_vec();
+        self
+    }
+
+    /// Components that must stay non-negative (CVODE's constraints `≥ 0`; see
+    /// [`OdeProblem::nonnegative_components`]).
+    pub fn nonnegative(mut self, components: impl AsRef<[usize]>) -> Self {
+        self.nonnegative = components.as_ref().to_vec();
         self
     }
 }
@@ -355,6 +375,16 @@ where
             }
             suppressed[i] = true;
         }
+        let mut nonnegative = vec![false; n];
+        for &i in &self.nonnegative {
+            if i >= n {
+                return Err(BuildError::Nonnegative(format!("component {i} is out of range (dimension {n})")));
+            }
+            if y0[i] < 0.0 {
+                return Err(BuildError::Nonnegative(format!("component {i} is {} at t0", y0[i])));
+            }
+            nonnegative[i] = true;
+        }
         let problem = FnProblem {
             dim: n,
             rhs,
@@ -363,6 +393,7 @@ where
             mass: self.mass,
             autonomous: self.autonomous,
             suppressed,
+            nonnegative,
         };
         Ivp::new(problem, self.t0, y0)
     }
@@ -522,6 +553,15 @@ mod tests {
         ));
         let ok = OdeBuilder::new().init(0.0, [1.0, 1.0]).rhs(decay).mass_diagonal([1.0, 0.0]).suppress_algebraic([1]);
         assert_eq!(ok.build().unwrap().problem().suppressed_algebraic_components(), vec![false, true]);
+        // Non-negative components out of range, or negative at t0.
+        for (y0, comps) in [([1.0, 1.0], vec![2]), ([1.0, -1e-3], vec![1])] {
+            assert!(matches!(
+                OdeBuilder::new().init(0.0, y0).rhs(decay).nonnegative(comps).build(),
+                Err(BuildError::Nonnegative(_))
+            ));
+        }
+        let ok = OdeBuilder::new().init(0.0, [1.0, 0.0]).rhs(decay).nonnegative([1]);
+        assert_eq!(ok.build().unwrap().problem().nonnegative_components(), vec![false, true]);
     }
 
     #[test]

@@ -42,6 +42,18 @@ pub enum SolverError {
         /// Error-test failures in the step.
         failures: usize,
     },
+    /// Steps kept leaving a component the problem declares non-negative
+    /// ([`crate::OdeProblem::nonnegative_components`]) negative beyond its
+    /// tolerance, and were cut down to `h` (CVODE's `CV_CONSTR_FAIL`).
+    #[error("a non-negative component went negative in {failures} tries of one step at t = {t:e} (h = {h:e})")]
+    ConstraintFailures {
+        /// Time reached.
+        t: f64,
+        /// The last step size tried.
+        h: f64,
+        /// Constraint failures in the step.
+        failures: usize,
+    },
     /// `max_steps` accepted-or-rejected steps were taken before reaching the end.
     #[error("too many steps ({max_steps}) at t = {t:e}")]
     TooManySteps {
@@ -143,6 +155,7 @@ impl SolverError {
         match *self {
             Self::StepSizeUnderflow { t, .. }
             | Self::ErrorTestFailures { t, .. }
+            | Self::ConstraintFailures { t, .. }
             | Self::TooManySteps { t, .. }
             | Self::SingularMatrix { t }
             | Self::NewtonDivergence { t }

@@ -185,6 +185,24 @@ pub trait OdeProblem {
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         vec![false; self.dim()]
     }
+
+    /// Components the problem declares non-negative (CVODE's `CVodeSetConstraints`
+    /// and IDA's `IDASetConstraints` with the constraint `≥ 0`): concentrations,
+    /// populations. A method that honours the declaration does not accept a step
+    /// that leaves one of them negative: it retries smaller, and projects to zero
+    /// a violation within its Newton tolerance that a smaller step does not
+    /// remove. The default declares none.
+    ///
+    /// It belongs to the problem because only the model knows it, and it matters
+    /// where the tolerance allows a component to wander across zero: ROBER's `y1`
+    /// with atol 50 times its final value crosses zero near `t = 6e8` under `bdf`,
+    /// and below zero the ODE's own flow diverges (to `y1 = -4.6e7` with exit 0
+    /// before the check; CVODE 6.4.1 without constraints ends the same way).
+    /// Honoured by `bdf`; the one-step methods (Rosenbrock, `radau5`) keep ROBER
+    /// positive at every tolerance of the test matrix without it.
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![false; self.dim()]
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
@@ -212,6 +230,9 @@ impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         (**self).suppressed_algebraic_components()
     }
+    fn nonnegative_components(&self) -> Vec<bool> {
+        (**self).nonnegative_components()
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for &P {
@@ -238,5 +259,8 @@ impl<P: OdeProblem + ?Sized> OdeProblem for &P {
     }
     fn suppressed_algebraic_components(&self) -> Vec<bool> {
         (**self).suppressed_algebraic_components()
+    }
+    fn nonnegative_components(&self) -> Vec<bool> {
+        (**self).nonnegative_components()
     }
 }

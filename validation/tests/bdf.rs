@@ -233,6 +233,36 @@ fn tolerance_proportionality_on_the_test_set() {
     }
 }
 
+/// ROBER with a scalar atol far above `y1` and `y2` (their final values are 2e-8
+/// and 8e-14): the tolerance lets them wander across zero, and below zero ROBER's
+/// own flow diverges. Before the non-negativity declaration (CVODE's constraints)
+/// bdf ended several of these runs at `y1 = -4.6e7` with success, others with
+/// error-test underflow; CVODE 6.4.1 without constraints and `diffsol-bdf` still
+/// do. Now every run of the matrix must finish with every component non-negative
+/// and each within 3 times its local tolerance `rtol |y_ref| + atol` of the
+/// published reference (reference/test-set.md); measured: at most 0.87 (rtol 1e-6,
+/// atol 1e-3), most below 0.1. A blow-up misses the bound by 10 orders, the mass
+/// drift of projecting every violation at once (tried: `y3` = 1.144 at rtol 1e-4,
+/// atol 1e-3) by 40 times.
+#[test]
+fn rober_stays_non_negative_at_loose_absolute_tolerances() {
+    let matrix = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6].into_iter().flat_map(|r| [1e-3, 1e-4, 1e-5, 1e-6].map(|a| (r, a)));
+    for (rtol, atol) in matrix {
+        let inst = model("rober");
+        let reference = inst.reference.as_ref().unwrap().y.clone();
+        let mut s = registry::build("bdf", inst.problem, inst.t0, &inst.y0, Options::new(rtol, atol)).unwrap();
+        integrate_to(&mut s, inst.t_end).unwrap_or_else(|e| panic!("rtol {rtol:e} atol {atol:e}: {e}"));
+        for (i, (&y, &r)) in s.y().iter().zip(&reference).enumerate() {
+            let tol = rtol * r.abs() + atol;
+            assert!(
+                y >= 0.0 && (y - r).abs() <= 3.0 * tol,
+                "rtol {rtol:e} atol {atol:e}: y{} = {y:e}, reference {r:e}",
+                i + 1
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------
 // (3) ROBER as a DAE.
 // ---------------------------------------------------------------------------------

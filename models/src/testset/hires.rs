@@ -90,6 +90,10 @@ impl OdeProblem for Hires {
         true
     }
 
+    /// Concentrations: non-negative.
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![true; self.dim()]
+    }
     fn is_autonomous(&self) -> bool {
         true
     }

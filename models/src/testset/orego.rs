@@ -75,6 +75,10 @@ impl OdeProblem for Orego {
         true
     }
 
+    /// Concentrations: non-negative.
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![true; self.dim()]
+    }
     fn is_autonomous(&self) -> bool {
         true
     }

@@ -177,6 +177,10 @@ impl OdeProblem for Pollution {
         true
     }
 
+    /// Concentrations: non-negative.
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![true; self.dim()]
+    }
     fn is_autonomous(&self) -> bool {
         true
     }

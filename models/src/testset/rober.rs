@@ -106,6 +106,10 @@ impl OdeProblem for Rober {
         true
     }
 
+    /// Concentrations: non-negative (ROBER is the classic case where a loose atol lets them cross zero and the flow then diverges).
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![true; self.dim()]
+    }
     fn is_autonomous(&self) -> bool {
         true
     }
@@ -139,6 +143,13 @@ impl OdeProblem for RoberDae {
         true
     }
 
+    /// `y1` and `y2`, as in the ODE. Not `y3`: it comes from the conservation law,
+    /// which at the start (`y3 = 0`) leaves it at `-1e-16` by rounding; that is no
+    /// negativity the kinetics can produce, a smaller step does not remove it, and
+    /// projecting it would break the constraint.
+    fn nonnegative_components(&self) -> Vec<bool> {
+        vec![true, true, false]
+    }
     fn is_autonomous(&self) -> bool {
         true
     }

@@ -191,6 +191,12 @@ const ETA_NEWTON_FAIL: f64 = 0.25;
 const ERR_FAILS_BEFORE_ORDER_DROP: usize = 3;
 /// Newton failures in one step before giving up [MXNCF].
 const MAX_NEWTON_FAILS: usize = 10;
+/// Constraint failures in one step before giving up (CVODE's `MXNCF` for
+/// constraint failures).
+const MAX_CONSTRAINT_FAILS: usize = 10;
+/// Constraint failures in one step before a violation at the Newton level is
+/// projected to zero instead of cut.
+const PROJECT_AFTER: usize = 2;
 /// Safety factors on the error estimates at orders q-1, q, q+1 [BIAS1..3].
 const BIAS_LOWER: f64 = 6.0;
 const BIAS_SAME: f64 = 6.0;
@@ -297,6 +303,10 @@ pub struct Bdf<P> {
     suppressed: Vec<bool>,
     /// Whether any component is suppressed.
     suppress: bool,
+    /// Components declared non-negative (refreshed at each start).
+    nonnegative: Vec<bool>,
+    /// Whether any component is.
+    constrained: bool,
     /// Zero rows of the mass matrix (refreshed at each start).
     zero_rows: Vec<bool>,
     /// Accepted steps since the last (re)start.
@@ -373,6 +383,8 @@ impl<P: OdeProblem> Bdf<P> {
             masked_weights: vec![0.0; n],
             suppressed: vec![false; n],
             suppress: false,
+            nonnegative: vec![false; n],
+            constrained: false,
             zero_rows: vec![false; n],
             nst: 0,
             attempts: 0,
@@ -526,6 +538,47 @@ impl<P: OdeProblem> Bdf<P> {
             }
         };
         self.suppress = self.suppressed.iter().any(|&s| s);
+        self.nonnegative = self.problem.nonnegative_components();
+        self.nonnegative.resize(n, false);
+        self.constrained = self.nonnegative.iter().any(|&c| c);
+    }
+
+    /// The constraint check on the iterate `ycur = z₀ + Δ` of a step that passed its
+    /// error test, after `failures` constraint failures of this step: a declared
+    /// non-negative component below zero returns the step ratio to retry with, 0.9
+    /// of the one at which the first violator would reach zero by linear
+    /// interpolation from the step's start, in `[0.1, 0.9]`. From the
+    /// [`PROJECT_AFTER`]-th failure on, violations within the Newton tolerance (WRMS
+    /// `≤ tq₄`) are projected to zero instead (in `Δ`, so the history takes them):
+    /// the corrector's iterate has them whatever the step. CVODE projects those at
+    /// once; each projection adds mass, and on ROBER at loose atol that drifted
+    /// `y3` by 131 local tolerances (docs/methods.md).
+    fn check_nonnegative(&mut self, failures: usize) -> std::result::Result<(), f64> {
+        if !self.constrained {
+            return Ok(());
+        }
+        let mut violated = false;
+        for ((v, &y), &c) in self.tmp.iter_mut().zip(&self.ycur).zip(&self.nonnegative) {
+            *v = if c && y < 0.0 { y } else { 0.0 };
+            violated |= *v < 0.0;
+        }
+        if !violated {
+            return Ok(());
+        }
+        if failures >= PROJECT_AFTER && self.weights.wrms(&self.tmp) <= self.tq[4] {
+            for ((a, y), &v) in self.acor.iter_mut().zip(self.ycur.iter_mut()).zip(&self.tmp) {
+                *a -= v;
+                *y -= v;
+            }
+            return Ok(());
+        }
+        let mut ratio = 1.0_f64;
+        for ((&v, &y_new), &y_old) in self.tmp.iter().zip(&self.ycur).zip(&self.z_saved[..self.n]) {
+            if v < 0.0 {
+                ratio = ratio.min(if y_old > 0.0 { y_old / (y_old - y_new) } else { 0.0 });
+            }
+        }
+        Err((0.9 * ratio).clamp(ETA_MIN_FAIL, 0.9))
     }
 
     /// Refreshes the weights from the state at the start of the step (and the masked
@@ -732,6 +785,15 @@ impl<P: OdeProblem> Bdf<P> {
     }
 }
 
+/// Why an attempt of a step was rejected.
+#[derive(Debug, Clone, Copy)]
+enum StepFailure {
+    ErrorTest,
+    /// A declared non-negative component went negative beyond its tolerance.
+    Constraint,
+    Newton(Failure),
+}
+
 /// The typed error of a corrector failure at `t`.
 fn newton_error(failure: Failure, t: f64) -> SolverError {
     match failure {
@@ -768,11 +830,11 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
         self.apply_pending();
         let mut newton_fails = 0usize;
         let mut err_fails = 0usize;
+        let mut constraint_fails = 0usize;
         let mut after_failure = false;
-        // The last failure of this step, if any: `None` for the error test, otherwise
-        // the Newton failure. A step cut to underflow reports that cause, not just
-        // "underflow".
-        let mut last_failure: Option<Option<Failure>> = None;
+        // The last failure of this step, if any: a step cut to underflow reports
+        // that cause, not just "underflow".
+        let mut last_failure: Option<StepFailure> = None;
         loop {
             let (h, hits_stop) = match next_step(
                 self.t,
@@ -785,8 +847,11 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
             ) {
                 Err(SolverError::StepSizeUnderflow { t, h }) => {
                     return Err(match last_failure {
-                        Some(None) => SolverError::ErrorTestFailures { t, h, failures: err_fails },
-                        Some(Some(f)) => newton_error(f, t),
+                        Some(StepFailure::ErrorTest) => SolverError::ErrorTestFailures { t, h, failures: err_fails },
+                        Some(StepFailure::Constraint) => {
+                            SolverError::ConstraintFailures { t, h, failures: constraint_fails }
+                        }
+                        Some(StepFailure::Newton(f)) => newton_error(f, t),
                         None => SolverError::StepSizeUnderflow { t, h },
                     });
                 }
@@ -807,6 +872,23 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
             match self.correct(t_new, after_failure) {
                 Ok(acnrm) => {
                     let dsm = if self.suppress { self.err_norm(&self.acor) } else { acnrm } * self.tq[2];
+                    let constraint = if fixed || dsm > 1.0 { Ok(()) } else { self.check_nonnegative(constraint_fails) };
+                    if let Err(eta) = constraint {
+                        self.stats.rejected += 1;
+                        constraint_fails += 1;
+                        if constraint_fails >= MAX_CONSTRAINT_FAILS {
+                            self.z.copy_from_slice(&self.z_saved);
+                            return Err(SolverError::ConstraintFailures { t: self.t, h, failures: constraint_fails });
+                        }
+                        after_failure = true;
+                        last_failure = Some(StepFailure::Constraint);
+                        self.z.copy_from_slice(&self.z_saved);
+                        self.eta_max = 1.0;
+                        self.rescale(eta);
+                        self.q_next = self.q;
+                        self.h_next = self.h;
+                        continue;
+                    }
                     if fixed || dsm <= 1.0 {
                         self.complete_step(t_new, h);
                         self.prepare_next(dsm);
@@ -818,7 +900,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.error_test_failures += 1;
                     err_fails += 1;
                     after_failure = true;
-                    last_failure = Some(None);
+                    last_failure = Some(StepFailure::ErrorTest);
                     self.z.copy_from_slice(&self.z_saved);
                     self.eta_max = 1.0;
                     if err_fails <= ERR_FAILS_BEFORE_ORDER_DROP {
@@ -846,7 +928,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.stats.newton_failures += 1;
                     newton_fails += 1;
                     after_failure = true;
-                    last_failure = Some(Some(failure));
+                    last_failure = Some(StepFailure::Newton(failure));
                     if fixed || newton_fails >= MAX_NEWTON_FAILS {
                         return Err(newton_error(failure, self.t));
                     }

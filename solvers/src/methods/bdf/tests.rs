@@ -297,6 +297,41 @@ fn failures_are_typed_errors_with_the_time_reached() {
     assert!(s.stats().newton_failures >= 1 && s.stats().rejected == s.stats().newton_failures);
 }
 
+/// `y' = -1` from `y(0) = 1` declared non-negative: the solution reaches zero at
+/// `t = 1` and the declaration cannot be kept beyond; the run must stop there with
+/// a typed error, not go on negative. (Past `t = 1` a step either overshoots,
+/// which is refused, or is so small that its violation is at the Newton level and
+/// projected to zero: the run creeps on at `y = 0` until a step limit.)
+/// Undeclared, the same problem integrates to `y(2) = -1` (exact for BDF: the
+/// solution is linear).
+#[test]
+fn a_declared_non_negative_component_is_not_let_go_negative() {
+    struct Drain {
+        declared: bool,
+    }
+    impl OdeProblem for Drain {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+            dy[0] = -1.0;
+        }
+        fn nonnegative_components(&self) -> Vec<bool> {
+            vec![self.declared]
+        }
+    }
+    let opts = Options::new(1e-6, 1e-8).with_max_steps(10_000);
+    let mut s = Bdf::new(Drain { declared: true }, 0.0, &[1.0], opts).unwrap();
+    let err = integrate_to(&mut s, 2.0).unwrap_err();
+    assert!(matches!(err, SolverError::ConstraintFailures { .. } | SolverError::TooManySteps { .. }), "{err}");
+    let t = err.time_reached().unwrap();
+    assert!((1.0 - 1e-6..1.001).contains(&t) && s.y()[0] >= 0.0, "{err}: y = {}", s.y()[0]);
+    assert!(s.stats().rejected > s.stats().error_test_failures + s.stats().newton_failures);
+    let mut s = Bdf::new(Drain { declared: false }, 0.0, &[1.0], Options::new(1e-6, 1e-8)).unwrap();
+    integrate_to(&mut s, 2.0).unwrap();
+    assert!((s.y()[0] + 1.0).abs() < 1e-9, "{}", s.y()[0]);
+}
+
 #[test]
 fn invalid_input_is_refused() {
     let opts = Options::new(1e-6, 1e-8);
