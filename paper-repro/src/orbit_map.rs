@@ -95,7 +95,14 @@ fn row(spec: &ModelSpec, cfg: &MapConfig, opts: &ContinuationOptions, i: usize) 
             let complete = branch
                 .as_ref()
                 .is_some_and(|b| b.end.complete() || b.points.iter().any(|p| p.point_type == Some(PointType::Grazing)));
-            ([cell(hopf), cell(fold), kind.to_string(), cell(grazing), complete.to_string()], String::new())
+            // Without a Hopf point there is no branch to continue: say so, rather
+            // than leave an incomplete row unexplained.
+            let note = if branch.is_none() {
+                format!("no Hopf point of steady sliding for {} in [{}, {}]", cfg.param, fmt_num(lo), fmt_num(hi))
+            } else {
+                String::new()
+            };
+            ([cell(hopf), cell(fold), kind.to_string(), cell(grazing), complete.to_string()], note)
         }
         Err(e) => ([String::new(), String::new(), String::new(), String::new(), "false".into()], e.to_string()),
     };

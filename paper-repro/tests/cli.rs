@@ -806,6 +806,44 @@ fn bifurcation_writes_branch_summary_and_diagram() {
     assert!(s["wall_s"].is_null());
 }
 
+/// A value without a Hopf point in the interval gets a row that says so. Belt
+/// (fs 2, vdr 0.05): the Hopf value of `c` is `fs δ / (1 + δ vdr)^2`, 3.64 at
+/// δ = 2 (outside [4.5, 6]) and 4.54 at δ = 3 (inside).
+#[test]
+fn orbit_map_says_where_there_is_no_hopf_point() {
+    let dir = scratch("orbit-map-no-hopf");
+    let out = dir.join("map");
+    let o = run(&[
+        "orbit-map",
+        "--model",
+        "belt",
+        "--set",
+        "friction=falling",
+        "--param",
+        "c",
+        "--from",
+        "4.5",
+        "--to",
+        "6",
+        "--over",
+        "delta",
+        "--values",
+        "2:3:2",
+        "--max-points",
+        "12",
+        "--no-timing",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(rows[0].contains("no Hopf point of steady sliding for c in [4.5, 6]"), "{text}");
+    let hopf: f64 = rows[1].split(',').nth(2).unwrap().parse().unwrap();
+    assert!((hopf / (6.0 / 1.15f64.powi(2)) - 1.0).abs() < 1e-10, "{text}");
+    assert!(!rows[1].contains("no Hopf"), "{text}");
+}
+
 /// `orbit-map` sharded over two jobs and merged equals the unsharded map byte
 /// for byte; the Hopf column is the belt's closed form `fs δ / (1 + δ vdr)^2`
 /// (fs 2, vdr 0.05) at each δ; shards of different maps, or a missing shard, are
