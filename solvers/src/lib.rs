@@ -70,4 +70,4 @@ pub use problem::{MassMatrix, OdeProblem};
 pub use solve::{solve_stepper, DenseOutput, Event, Output, Solution, SolveOptions};
 pub use stats::Stats;
 pub use stepper::Stepper;
-pub use variational::{flow, flow_derivative, FlowDerivative, Section, SectionHit, Variational};
+pub use variational::{flow, flow_derivative, FlowDerivative, FlowRequest, Section, SectionHit, Variational};

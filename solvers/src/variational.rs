@@ -485,28 +485,107 @@ impl<M> FlowDerivative<M> {
     }
 }
 
-/// Integrates `system` and its variational equation with the registered method
-/// `method` from `(t0, y0)` to `t_max`, or to the first crossing of `section` if one
-/// is given (then reaching `t_max` first is an error), through every switch.
-/// `scale[i]` is the typical magnitude of component `i` (as in [`Variational::new`]).
+/// A flow to compute: the method, the interval, an optional Poincaré section,
+/// the components' typical magnitudes and the options. Built with
+/// [`FlowRequest::new`] and the `with_*` setters.
+#[derive(Debug, Clone)]
+#[must_use]
+pub struct FlowRequest<'a> {
+    /// Registered method name (one with dense output).
+    pub method: &'a str,
+    /// Initial time.
+    pub t0: f64,
+    /// Initial state.
+    pub y0: &'a [f64],
+    /// End time; with a section, the time by which it must be reached.
+    pub t_max: f64,
+    /// Stop at the first crossing of this section instead of at `t_max`.
+    pub section: Option<Section>,
+    /// Typical magnitude of each component (as in [`Variational::new`]; default 1).
+    pub scale: Vec<f64>,
+    /// Tolerances and step options of the state (the sensitivities' follow from them).
+    pub opts: &'a Options,
+    /// Options of the hybrid driver (switches are never sampled).
+    pub hybrid: HybridOptions,
+}
+
+impl<'a> FlowRequest<'a> {
+    /// The flow of `method` from `(t0, y0)` to `t_max` with `opts`: no section, unit
+    /// scales, default hybrid options.
+    pub fn new(method: &'a str, t0: f64, y0: &'a [f64], t_max: f64, opts: &'a Options) -> Self {
+        Self {
+            method,
+            t0,
+            y0,
+            t_max,
+            section: None,
+            scale: vec![1.0; y0.len()],
+            opts,
+            hybrid: HybridOptions::default(),
+        }
+    }
+
+    /// Stops at the first crossing of `section` (reaching `t_max` first is an error).
+    pub fn with_section(mut self, section: Section) -> Self {
+        self.section = Some(section);
+        self
+    }
+
+    /// Typical magnitudes of the components.
+    pub fn with_scale(mut self, scale: Vec<f64>) -> Self {
+        self.scale = scale;
+        self
+    }
+
+    /// Options of the hybrid driver.
+    pub fn with_hybrid(mut self, hybrid: HybridOptions) -> Self {
+        self.hybrid = hybrid;
+        self
+    }
+}
+
+/// Integrates `system` and its variational equation as `request` says, to its end
+/// time or to the first crossing of its section, through every switch.
 ///
 /// # Errors
 /// Invalid options, interval or method; a method without dense output; solver
 /// failures with the time reached; [`SolverError::Tangential`] at a grazing switch
 /// or section; [`SolverError::SectionNotReached`].
+///
+/// # Example
+/// ```
+/// use stickslip_solvers::{flow_derivative, EventSet, FlowRequest, HybridSystem, OdeProblem, Options, Transition};
+/// /// `x' = v, v' = -x`: one mode, no guards.
+/// struct Oscillator;
+/// impl OdeProblem for Oscillator {
+///     fn dim(&self) -> usize { 2 }
+///     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) { dy[0] = y[1]; dy[1] = -y[0]; }
+/// }
+/// impl EventSet for Oscillator {
+///     fn event_count(&self) -> usize { 0 }
+///     fn eval_events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+/// }
+/// impl HybridSystem for Oscillator {
+///     type Mode = ();
+///     fn mode(&self) {}
+///     fn initialize(&mut self, _t: f64, _y: &mut [f64]) -> stickslip_solvers::Result<()> { Ok(()) }
+///     fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> stickslip_solvers::Result<Transition<()>> {
+///         Ok(Transition::Continue)
+///     }
+/// }
+/// let opts = Options::new(1e-10, 1e-12);
+/// let t = std::f64::consts::PI / 2.0;
+/// let fl = flow_derivative(Oscillator, &FlowRequest::new("rodas5p", 0.0, &[1.0, 0.0], t, &opts))?;
+/// // The monodromy over a quarter period is the rotation [[0, 1], [-1, 0]].
+/// assert!((fl.jacobian[(0, 1)] - 1.0).abs() < 1e-7 && (fl.jacobian[(1, 0)] + 1.0).abs() < 1e-7);
+/// # Ok::<(), stickslip_solvers::SolverError>(())
+/// ```
 pub fn flow_derivative<H: HybridSystem + 'static>(
-    method: &str,
     system: H,
-    t0: f64,
-    y0: &[f64],
-    t_max: f64,
-    section: Option<Section>,
-    scale: Vec<f64>,
-    opts: &Options,
-    hybrid: &HybridOptions,
+    request: &FlowRequest<'_>,
 ) -> Result<FlowDerivative<H::Mode>> {
     let n = system.dim();
-    flow_with_columns(method, system, t0, y0, t_max, section, scale, opts, hybrid, n)
+    flow_with_columns(system, request, n)
 }
 
 /// [`flow_derivative`] without the sensitivities: the same flow, switches and
@@ -515,32 +594,16 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
 ///
 /// # Errors
 /// As [`flow_derivative`].
-pub fn flow<H: HybridSystem + 'static>(
-    method: &str,
-    system: H,
-    t0: f64,
-    y0: &[f64],
-    t_max: f64,
-    section: Option<Section>,
-    scale: Vec<f64>,
-    opts: &Options,
-    hybrid: &HybridOptions,
-) -> Result<FlowDerivative<H::Mode>> {
-    flow_with_columns(method, system, t0, y0, t_max, section, scale, opts, hybrid, 0)
+pub fn flow<H: HybridSystem + 'static>(system: H, request: &FlowRequest<'_>) -> Result<FlowDerivative<H::Mode>> {
+    flow_with_columns(system, request, 0)
 }
 
 fn flow_with_columns<H: HybridSystem + 'static>(
-    method: &str,
     system: H,
-    t0: f64,
-    y0: &[f64],
-    t_max: f64,
-    section: Option<Section>,
-    scale: Vec<f64>,
-    opts: &Options,
-    hybrid: &HybridOptions,
+    request: &FlowRequest<'_>,
     cols: usize,
 ) -> Result<FlowDerivative<H::Mode>> {
+    let FlowRequest { method, t0, y0, t_max, section, ref scale, opts, ref hybrid } = *request;
     opts.validate_for_state(y0)?;
     validate_interval(t0, t_max)?;
     if y0.len() != system.dim() {
@@ -551,7 +614,7 @@ fn flow_with_columns<H: HybridSystem + 'static>(
         )));
     }
     let n = y0.len();
-    let var = Variational::with_columns(system, section, scale, cols)?;
+    let var = Variational::with_columns(system, section, scale.clone(), cols)?;
     let ya0 = var.initial_state(y0);
     let aug = var.options(opts);
     let mut stepper = registry::build(method, var, t0, &ya0, aug)?;
@@ -674,18 +737,7 @@ mod tests {
         let t = 2.0 * std::f64::consts::PI;
         for m in METHODS {
             let opts = Options::new(1e-10, 1e-12);
-            let fl = flow_derivative(
-                m,
-                Oscillator,
-                0.0,
-                &[0.3, -0.4],
-                t,
-                None,
-                vec![1.0; 2],
-                &opts,
-                &HybridOptions::default(),
-            )
-            .unwrap();
+            let fl = flow_derivative(Oscillator, &FlowRequest::new(m, 0.0, &[0.3, -0.4], t, &opts)).unwrap();
             let exact = [[t.cos(), t.sin()], [-t.sin(), t.cos()]];
             assert!(max_diff(&fl.jacobian, &exact) < 1e-7, "{m}: {:?}", fl.jacobian);
         }
@@ -700,9 +752,7 @@ mod tests {
         for m in METHODS {
             let opts = Options::new(1e-10, 1e-12);
             let sys = TwoModes { b: false };
-            let fl =
-                flow_derivative(m, sys, 0.0, &[x0, 0.5], 2.0, None, vec![1.0; 2], &opts, &HybridOptions::default())
-                    .unwrap();
+            let fl = flow_derivative(sys, &FlowRequest::new(m, 0.0, &[x0, 0.5], 2.0, &opts)).unwrap();
             assert_eq!(fl.switches.len(), 1, "{m}");
             assert!(max_diff(&fl.jacobian, &[[2.0, 0.0], [-x0, 1.0]]) < 1e-8, "{m}: {:?}", fl.jacobian);
         }
@@ -714,21 +764,12 @@ mod tests {
     #[test]
     fn section_map_jacobian_matches_the_closed_form() {
         let (x0, v0) = (0.6, 0.8);
+        let y0 = [x0, v0];
         let section = Section { component: 1, level: 0.0, direction: Direction::Falling, min_time: 0.0 };
         for m in METHODS {
             let opts = Options::new(1e-10, 1e-12);
-            let fl = flow_derivative(
-                m,
-                Oscillator,
-                0.0,
-                &[x0, v0],
-                10.0,
-                Some(section),
-                vec![1.0; 2],
-                &opts,
-                &HybridOptions::default(),
-            )
-            .unwrap();
+            let request = FlowRequest::new(m, 0.0, &y0, 10.0, &opts).with_section(section);
+            let fl = flow_derivative(Oscillator, &request).unwrap();
             let hit = fl.hit.as_ref().unwrap();
             assert!((hit.t - (0.8f64).atan2(0.6)).abs() < 1e-8, "{m}: {}", hit.t);
             let dp = fl.return_map_jacobian(&[0.0, 0.0]);
@@ -736,18 +777,8 @@ mod tests {
         }
         // Not reached within the time limit: a typed error with the time reached.
         let opts = Options::new(1e-8, 1e-10);
-        let err = flow_derivative(
-            "rodas5p",
-            Oscillator,
-            0.0,
-            &[x0, v0],
-            0.5,
-            Some(section),
-            vec![1.0; 2],
-            &opts,
-            &HybridOptions::default(),
-        )
-        .unwrap_err();
+        let request = FlowRequest::new("rodas5p", 0.0, &y0, 0.5, &opts).with_section(section);
+        let err = flow_derivative(Oscillator, &request).unwrap_err();
         assert_eq!(err, SolverError::SectionNotReached { t: 0.5 });
     }
 }

@@ -7,7 +7,7 @@ use stickslip_models::orbits::equilibrium::{locate_stability_change, steady_slid
 use stickslip_models::orbits::shooting::{periodic_orbit, ShootingOptions};
 use stickslip_models::orbits::ModelSpec;
 use stickslip_models::run_model;
-use stickslip_solvers::{flow_derivative, DenseMatrix, HybridOptions};
+use stickslip_solvers::{flow_derivative, DenseMatrix, FlowRequest};
 
 fn spec(name: &str, kv: &[(&str, &str)]) -> ModelSpec {
     let s: Vec<(String, String)> = kv.iter().map(|(k, v)| ((*k).to_string(), (*v).to_string())).collect();
@@ -18,18 +18,8 @@ fn spec(name: &str, kv: &[(&str, &str)]) -> ModelSpec {
 fn flow(s: &ModelSpec, method: &str, z: &[f64], t: f64, rtol: f64) -> (Vec<f64>, DenseMatrix) {
     let inst = s.build().unwrap();
     let opts = inst.default_options(rtol);
-    let fl = flow_derivative(
-        method,
-        inst.problem,
-        inst.t0,
-        z,
-        t,
-        None,
-        inst.atol_scale.clone(),
-        &opts,
-        &HybridOptions::default(),
-    )
-    .unwrap();
+    let request = FlowRequest::new(method, inst.t0, z, t, &opts).with_scale(inst.atol_scale.clone());
+    let fl = flow_derivative(inst.problem, &request).unwrap();
     (fl.y, fl.jacobian)
 }
 

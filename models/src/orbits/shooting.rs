@@ -15,7 +15,7 @@ use super::{eigenvalues, Frame, ModelSpec, OrbitError, Prepared, Result};
 use crate::contact::ContactMode;
 use crate::run::run_model;
 use stickslip_solvers::linalg::Lu;
-use stickslip_solvers::{flow, flow_derivative, DenseMatrix, FlowDerivative, HybridOptions, OdeProblem, SolverError};
+use stickslip_solvers::{flow, flow_derivative, DenseMatrix, FlowDerivative, FlowRequest, OdeProblem, SolverError};
 
 /// How to compute a periodic orbit.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,17 +106,11 @@ pub(crate) fn section_flow(
     let t0 = frame.t0;
     let section = frame.section(t0 + min_time);
     let integrate = if sensitivities { flow_derivative } else { flow };
-    let fl = integrate(
-        &opts.method,
-        problem,
-        t0,
-        z,
-        t0 + t_max,
-        Some(section),
-        frame.scale.clone(),
-        &frame.options(opts)?,
-        &HybridOptions::default(),
-    )?;
+    let flow_opts = frame.options(opts)?;
+    let request = FlowRequest::new(&opts.method, t0, z, t0 + t_max, &flow_opts)
+        .with_section(section)
+        .with_scale(frame.scale.clone());
+    let fl = integrate(problem, &request)?;
     Ok((frame, fl))
 }
 
