@@ -194,6 +194,7 @@ impl Options {
             "bdf.max_order" => self.bdf.max_order = count()?,
             "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
             "bdf.ndf" => self.bdf.ndf = flag()?,
+            "bdf.nonnegative" => self.bdf.nonnegative = flag()?,
             "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
             "diffsol.backend" => {
                 self.diffsol.backend = match value {
@@ -345,6 +346,10 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf: leave all algebraic components out of the error test (true) or none (false); default: as the model declares",
     ),
     ("bdf.ndf", "bdf: numerical differentiation formulas (Klopfenstein-Shampine kappa, as ode15s) instead of BDF; default false"),
+    (
+        "bdf.nonnegative",
+        "bdf: keep the components the model declares non-negative (concentrations) from going negative (true) or ignore the declaration (false, as CVODE without constraints); default true",
+    ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
     ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra or faer; default nalgebra (diffsol's own default)"),
 ];

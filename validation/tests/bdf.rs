@@ -261,6 +261,14 @@ fn rober_stays_non_negative_at_loose_absolute_tolerances() {
             );
         }
     }
+    // The declaration is what makes the difference: ignored (`bdf.nonnegative=false`,
+    // as CVODE without constraints), the cell rtol 1e-4, atol 1e-6 blows up again.
+    let inst = model("rober");
+    let mut opts = Options::new(1e-4, 1e-6);
+    opts.set("bdf.nonnegative", "false").unwrap();
+    let mut s = registry::build("bdf", inst.problem, inst.t0, &inst.y0, opts).unwrap();
+    integrate_to(&mut s, inst.t_end).unwrap();
+    assert!(s.y()[0] < -1e6, "{:?}", s.y());
 }
 
 // ---------------------------------------------------------------------------------

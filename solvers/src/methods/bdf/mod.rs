@@ -147,11 +147,16 @@ pub struct BdfOptions {
     /// of the BDF: each order `k` adds `-κ_k γ_k (y_n - y_n(pred))` to the formula
     /// (Shampine & Reichelt 1997), see `ndf_error_factor`.
     pub ndf: bool,
+    /// Keep the components the problem declares non-negative
+    /// ([`OdeProblem::nonnegative_components`]) from going negative (the default),
+    /// or ignore the declaration (`false`: as CVODE without constraints, for
+    /// comparisons with codes that have none).
+    pub nonnegative: bool,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
-        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None, ndf: false }
+        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None, ndf: false, nonnegative: true }
     }
 }
 
@@ -538,7 +543,7 @@ impl<P: OdeProblem> Bdf<P> {
             }
         };
         self.suppress = self.suppressed.iter().any(|&s| s);
-        self.nonnegative = self.problem.nonnegative_components();
+        self.nonnegative = if self.bdf.nonnegative { self.problem.nonnegative_components() } else { Vec::new() };
         self.nonnegative.resize(n, false);
         self.constrained = self.nonnegative.iter().any(|&c| c);
     }
