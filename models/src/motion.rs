@@ -95,8 +95,7 @@ pub fn classify(obs: &Observed, v0: f64, window_start: f64) -> Option<Classifica
     let stick_events = obs.switches.iter().filter(|s| s.0 >= a && s.0 <= b && s.2 == ContactMode::Stick).count();
     let (v_min, v_max) = obs.velocity_range(a, b)?;
     let amplitude = 0.5 * (v_max - v_min);
-    let half = |lo: f64, hi: f64| obs.velocity_range(lo, hi).map_or(0.0, |(l, h)| 0.5 * (h - l));
-    let (a1, a2) = (half(a, mid), half(mid, b));
+    let (a1, a2) = (obs.velocity_amplitude(a, mid), obs.velocity_amplitude(mid, b));
     let decay_ratio = if a1 > 0.0 { a2 / a1 } else { 0.0 };
     let v_mean = if span > 0.0 { (obs.y_end[body.position] - xa) / span } else { obs.y_end[body.velocity] };
     let stick_fraction = if span > 0.0 { stuck / span } else { 0.0 };

@@ -249,6 +249,13 @@ impl Observed {
         lo.is_finite().then_some((lo, hi))
     }
 
+    /// Half the peak-to-peak range of the sliding velocity over `[a, b]`
+    /// ([`velocity_range`](Observed::velocity_range)); 0 where that has none.
+    #[must_use]
+    pub fn velocity_amplitude(&self, a: f64, b: f64) -> f64 {
+        self.velocity_range(a, b).map_or(0.0, |(lo, hi)| 0.5 * (hi - lo))
+    }
+
     /// Time spent in `mode` within `[a, b]`, from the switch times.
     #[must_use]
     pub fn time_in(&self, mode: ContactMode, a: f64, b: f64) -> f64 {

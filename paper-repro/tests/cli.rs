@@ -763,6 +763,17 @@ fn simulate_from_an_orbit_state_returns_to_it() {
     assert!((y[0] - z[0]).abs() < 1e-8 && (y[1] - z[1]).abs() < 1e-7, "{y:?} vs {z:?}");
 }
 
+/// The arguments of `command` (`bifurcation` or `orbit-map`) continuing the damped
+/// belt with the falling law in its damping `c` over `[from, to]` (at most 12
+/// points, no timing), then `extra`.
+fn belt_in_c<'a>(command: &'a str, from: &'a str, to: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a =
+        vec![command, "--model", "belt", "--set", "friction=falling", "--param", "c", "--from", from, "--to", to];
+    a.extend_from_slice(&["--max-points", "12", "--no-timing"]);
+    a.extend_from_slice(extra);
+    a
+}
+
 /// `bifurcation` on the damped belt with the falling law in its damping `c`
 /// (steady sliding loses stability where `c` equals the friction slope
 /// `fs δ / (1 + δ vdr)^2 = 2·3/1.15^2 = 4.537 N s/m`, the Hopf point): writes the
@@ -772,24 +783,7 @@ fn simulate_from_an_orbit_state_returns_to_it() {
 fn bifurcation_writes_branch_summary_and_diagram() {
     let dir = scratch("bifurcation");
     let out = dir.join("out");
-    let o = run(&[
-        "bifurcation",
-        "--model",
-        "belt",
-        "--set",
-        "friction=falling",
-        "--param",
-        "c",
-        "--from",
-        "0.5",
-        "--to",
-        "6",
-        "--max-points",
-        "12",
-        "--out",
-        out.to_str().unwrap(),
-        "--no-timing",
-    ]);
+    let o = run(&belt_in_c("bifurcation", "0.5", "6", &["--out", out.to_str().unwrap()]));
     assert!(o.status.success(), "{}", stderr(&o));
     for f in ["branch.csv", "summary.json", "bifurcation.png", "bifurcation.svg"] {
         assert!(out.join(f).exists(), "{f}");
@@ -813,28 +807,8 @@ fn bifurcation_writes_branch_summary_and_diagram() {
 fn orbit_map_says_where_there_is_no_hopf_point() {
     let dir = scratch("orbit-map-no-hopf");
     let out = dir.join("map");
-    let o = run(&[
-        "orbit-map",
-        "--model",
-        "belt",
-        "--set",
-        "friction=falling",
-        "--param",
-        "c",
-        "--from",
-        "4.5",
-        "--to",
-        "6",
-        "--over",
-        "delta",
-        "--values",
-        "2:3:2",
-        "--max-points",
-        "12",
-        "--no-timing",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let extra = ["--over", "delta", "--values", "2:3:2", "--out", out.to_str().unwrap()];
+    let o = run(&belt_in_c("orbit-map", "4.5", "6", &extra));
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(out.join("map.csv")).unwrap();
     let rows: Vec<&str> = text.lines().skip(1).collect();
@@ -852,28 +826,9 @@ fn orbit_map_says_where_there_is_no_hopf_point() {
 fn orbit_map_shards_merge_to_the_unsharded_map() {
     let dir = scratch("orbit-map");
     let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let base = [
-        "orbit-map",
-        "--model",
-        "belt",
-        "--set",
-        "friction=falling",
-        "--param",
-        "c",
-        "--from",
-        "0.5",
-        "--to",
-        "6",
-        "--over",
-        "delta",
-        "--values",
-        "2:4:3",
-        "--max-points",
-        "12",
-        "--no-timing",
-    ];
+    let base = belt_in_c("orbit-map", "0.5", "6", &["--over", "delta", "--values", "2:4:3"]);
     let with = |extra: &[&str]| {
-        let mut a: Vec<&str> = base.to_vec();
+        let mut a = base.clone();
         a.extend_from_slice(extra);
         let o = run(&a);
         assert!(o.status.success(), "{a:?}: {}", stderr(&o));

@@ -363,28 +363,14 @@ where
         let n = y0.len();
         check_mass(self.mass.view(), n)?;
         let algebraic = self.mass.view().algebraic_components(n);
-        let mut suppressed = vec![false; n];
-        for &i in &self.suppressed {
-            if i >= n {
-                return Err(BuildError::Suppressed(format!("component {i} is out of range (dimension {n})")));
-            }
-            if !algebraic[i] {
-                return Err(BuildError::Suppressed(format!(
-                    "component {i} is differential (its row of the mass matrix is not zero); only algebraic components may go without error control"
-                )));
-            }
-            suppressed[i] = true;
-        }
-        let mut nonnegative = vec![false; n];
-        for &i in &self.nonnegative {
-            if i >= n {
-                return Err(BuildError::Nonnegative(format!("component {i} is out of range (dimension {n})")));
-            }
-            if y0[i] < 0.0 {
-                return Err(BuildError::Nonnegative(format!("component {i} is {} at t0", y0[i])));
-            }
-            nonnegative[i] = true;
-        }
+        let suppressed = component_mask(&self.suppressed, n, BuildError::Suppressed, |i| {
+            (!algebraic[i]).then(|| {
+                format!("component {i} is differential (its row of the mass matrix is not zero); only algebraic components may go without error control")
+            })
+        })?;
+        let nonnegative = component_mask(&self.nonnegative, n, BuildError::Nonnegative, |i| {
+            (y0[i] < 0.0).then(|| format!("component {i} is {} at t0", y0[i]))
+        })?;
         let problem = FnProblem {
             dim: n,
             rhs,
@@ -397,6 +383,27 @@ where
         };
         Ivp::new(problem, self.t0, y0)
     }
+}
+
+/// The mask of dimension `n` with the listed components set; an index out of
+/// range, or one `reject` has a reason against, is the error `kind(reason)`.
+fn component_mask(
+    indices: &[usize],
+    n: usize,
+    kind: fn(String) -> BuildError,
+    reject: impl Fn(usize) -> Option<String>,
+) -> Result<Vec<bool>, BuildError> {
+    let mut mask = vec![false; n];
+    for &i in indices {
+        if i >= n {
+            return Err(kind(format!("component {i} is out of range (dimension {n})")));
+        }
+        if let Some(reason) = reject(i) {
+            return Err(kind(reason));
+        }
+        mask[i] = true;
+    }
+    Ok(mask)
 }
 
 fn check_mass(mass: MassMatrix<'_>, n: usize) -> Result<(), BuildError> {

@@ -359,9 +359,8 @@ pub fn forward_check(
     let run = run_model(inst, &opts.method, run_opts, &[], false)?;
     let (a, b) = (t0 + 0.6 * duration, t0 + duration);
     let stuck = run.observed.time_in(ContactMode::Stick, a, b);
-    let half_range = |a: f64, b: f64| run.observed.velocity_range(a, b).map_or(0.0, |(lo, hi)| 0.5 * (hi - lo));
-    let amplitude = half_range(a, b);
-    let amplitude_start = half_range(t0, t0 + 0.1 * duration);
+    let amplitude = run.observed.velocity_amplitude(a, b);
+    let amplitude_start = run.observed.velocity_amplitude(t0, t0 + 0.1 * duration);
     Ok(ForwardCheck {
         param: value,
         duration,

@@ -881,13 +881,12 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     if let Err(eta) = constraint {
                         self.stats.rejected += 1;
                         constraint_fails += 1;
+                        self.z.copy_from_slice(&self.z_saved);
                         if constraint_fails >= MAX_CONSTRAINT_FAILS {
-                            self.z.copy_from_slice(&self.z_saved);
                             return Err(SolverError::ConstraintFailures { t: self.t, h, failures: constraint_fails });
                         }
                         after_failure = true;
                         last_failure = Some(StepFailure::Constraint);
-                        self.z.copy_from_slice(&self.z_saved);
                         self.eta_max = 1.0;
                         self.rescale(eta);
                         self.q_next = self.q;
