@@ -157,6 +157,8 @@ pub struct Lu {
     stack: MemBuffer,
     /// Scratch of length `n` for the small-matrix solve.
     work: Vec<f64>,
+    /// Reciprocal pivots of the small-matrix factorisation.
+    dinv: Vec<f64>,
     factored: bool,
 }
 
@@ -180,6 +182,7 @@ impl Lu {
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
             work: vec![0.0; n],
+            dinv: vec![0.0; n],
             factored: false,
         }
     }
@@ -209,7 +212,7 @@ impl Lu {
         let (mat, perm, perm_inv) = (&mut self.lu, &mut self.perm, &mut self.perm_inv);
         let n = mat.nrows;
         if n <= SMALL_SOLVE {
-            small_lu::factor(n, &mut mat.data, perm, perm_inv);
+            small_lu::factor(n, &mut mat.data, perm, perm_inv, &mut self.dinv);
         } else {
             let _ = factor::lu_in_place(mat.as_faer_mut(), perm, perm_inv, Par::Seq, stack, Default::default());
         }
@@ -270,7 +273,7 @@ impl Lu {
         debug_assert!(self.factored, "solve before factor");
         let n = self.lu.nrows;
         if n <= SMALL_SOLVE {
-            small_lu::solve(n, &self.lu.data, &self.perm, &mut self.work, b);
+            small_lu::solve(n, &self.lu.data, &self.perm, &self.dinv, &mut self.work, b);
             return;
         }
         let lu = self.lu.as_faer();
@@ -318,11 +321,12 @@ mod tests {
     }
 
     /// The direct small-matrix solve agrees with faer's on random, pivoting
-    /// systems of the sizes the solvers see.
+    /// systems: every size with its own constant-size code (1 to 20), the first
+    /// run-time size (21), the largest small one and the first of faer's.
     #[test]
     fn small_solve_matches_faer() {
         let mut rand = crate::test_problems::uniform(0x2545_f491_4f6c_dd1du64);
-        for n in [1, 2, 3, 8, 13, SMALL_SOLVE, SMALL_SOLVE + 1] {
+        for n in (1..=21).chain([SMALL_SOLVE, SMALL_SOLVE + 1]) {
             let mut a = DenseMatrix::zeros(n, n);
             for v in a.as_mut_slice() {
                 *v = rand();
@@ -365,7 +369,7 @@ mod tests {
     #[test]
     fn small_factor_matches_faer() {
         let mut rand = crate::test_problems::uniform(0x9e37_79b9_7f4a_7c15u64);
-        for n in [1, 2, 3, 8, 13, SMALL_SOLVE] {
+        for n in (1..=21).chain([SMALL_SOLVE]) {
             let mut a = DenseMatrix::zeros(n, n);
             for v in a.as_mut_slice() {
                 *v = rand();

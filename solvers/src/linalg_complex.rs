@@ -26,6 +26,8 @@ pub struct ComplexLu {
     stack: MemBuffer,
     /// Solve scratch for `n <= SMALL_SOLVE`.
     work: Vec<c64>,
+    /// Reciprocal pivots of the small-matrix factorisation.
+    dinv: Vec<c64>,
     factored: bool,
 }
 
@@ -48,6 +50,7 @@ impl ComplexLu {
             perm_inv: vec![0; n],
             stack: MemBuffer::new(req),
             work: vec![c64::new(0.0, 0.0); n],
+            dinv: vec![c64::new(0.0, 0.0); n],
             factored: false,
         }
     }
@@ -70,7 +73,7 @@ impl ComplexLu {
         let n = self.n;
         let small = n <= SMALL_SOLVE;
         if small {
-            small_lu::factor(n, &mut self.lu, &mut self.perm, &mut self.perm_inv);
+            small_lu::factor(n, &mut self.lu, &mut self.perm, &mut self.perm_inv, &mut self.dinv);
         } else {
             let stack = MemStack::new(&mut self.stack);
             let mat = MatMut::from_column_major_slice_mut(&mut self.lu, n, n);
@@ -92,7 +95,7 @@ impl ComplexLu {
         debug_assert_eq!(b.len(), self.n);
         let n = self.n;
         if n <= SMALL_SOLVE {
-            small_lu::solve(n, &self.lu, &self.perm, &mut self.work, b);
+            small_lu::solve(n, &self.lu, &self.perm, &self.dinv, &mut self.work, b);
             return;
         }
         let lu = MatRef::from_column_major_slice(&self.lu, n, n);
@@ -166,13 +169,13 @@ mod tests {
         assert!((b[0] - c64::new(1.0, -1.0)).norm() < 1e-15 && (b[1] - c64::new(2.0, 0.0)).norm() < 1e-15);
     }
 
-    /// The direct small-matrix path (n <= SMALL_SOLVE) and faer's path (above)
-    /// both solve random complex systems to a small residual, and the direct
+    /// The direct small-matrix path (n <= SMALL_SOLVE; constant-size code for
+    /// n <= 20) and faer's path (above) both solve random complex systems to a small residual, and the direct
     /// path agrees with faer's factorisation of the same matrix.
     #[test]
     fn small_path_matches_faer_and_both_solve() {
         let mut rand = crate::test_problems::uniform(0x853c_49e6_748f_ea9bu64);
-        for n in [1, 2, 3, 8, 24, SMALL_SOLVE, SMALL_SOLVE + 1] {
+        for n in (1..=21).chain([24, SMALL_SOLVE, SMALL_SOLVE + 1]) {
             let a: Vec<c64> = (0..n * n).map(|_| c64::new(rand(), rand())).collect();
             let b: Vec<c64> = (0..n).map(|_| c64::new(rand(), rand())).collect();
             let mut lu = ComplexLu::new(n);
