@@ -48,7 +48,7 @@ impl Config {
         match self {
             Self::Native(b) => {
                 let atol = opts.atol_vector(inst.y0.len());
-                let r = solve_bdf(&inst, b, rtol, &atol)?;
+                let r = solve_bdf(&inst, b, rtol, &atol).map_err(|e| e.to_string())?;
                 let work = format!(
                     "{} steps ({} error-test failures), {} rhs, {} J·v, {} LU setups",
                     r.steps, r.error_test_failures, r.rhs_evals, r.jac_products, r.lu_setups

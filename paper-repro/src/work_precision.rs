@@ -14,11 +14,23 @@
 //! - other models without a reference: the final state, relative per component,
 //!   against the same tight-tolerance `rodas5p` reference.
 //!
+//! Stick–slip models also get the error of their switch times
+//! ([`switch_time_error`]: the largest shift of a stick/slip switch against the
+//! reference run, over the run's length), with its own matched-accuracy table
+//! (`matched_switch_times.csv`).
+//!
+//! Peers: the diffsol adapters (registered methods, on nalgebra by default) and, on
+//! ODEs with an analytic Jacobian and no switches, diffsol run natively through its
+//! own closure API on both backends ([`NATIVE_PEERS`]), as its users run it. The
+//! matched-accuracy speed-ups are against the fastest diffsol configuration of the run.
+//!
 //! Timing: a first run gives the error and the statistics; then `repeats`
 //! measurements (at least 3), each of `k` runs with `k` chosen so that one
 //! measurement takes more than `MIN_MEASUREMENT` seconds; `wall_s` is the median
-//! over the measurements of their time per run. Runs go one after another (no
-//! parallelism), so the timings are not disturbed.
+//! over the measurements of their time per run. The measurements go in rounds, one
+//! measurement of every configuration per round, so that a slow spell of a shared
+//! machine falls on all of them; the timed runs sample no output. Runs go one after
+//! another (no parallelism), so the timings are not disturbed.
 
 use crate::cli::WorkPrecisionArgs;
 use crate::exit::{bad, CliError};
@@ -30,7 +42,9 @@ use crate::staging::Staging;
 use serde::Serialize;
 use stickslip_models::accuracy::max_relative_error;
 use stickslip_models::{build_model, ModelInstance, ModelRun};
-use stickslip_solvers::registry;
+use stickslip_solvers::methods::diffsol::native;
+use stickslip_solvers::options::DiffsolBackend;
+use stickslip_solvers::{registry, Options, Stats};
 
 /// Default tolerances. They start at 1e-2 so that the 4-scd target of the
 /// matched-accuracy table is bracketed for the methods that over-deliver at
@@ -61,6 +75,11 @@ struct Row {
     lu_decomps: usize,
     measurements: usize,
     runs_per_measurement: usize,
+    /// Largest error of the stick/slip switch times (stick–slip models), see
+    /// [`switch_time_error`].
+    switch_error: Option<f64>,
+    /// `-log10(switch_error)`: correct digits of the switch times.
+    switch_scd: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -89,6 +108,9 @@ struct Manifest<'a> {
     failures: Vec<String>,
     matched_rule: String,
     matched_accuracy: Vec<Matched>,
+    /// Stick–slip models: the matched-accuracy table on the switch-time digits.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    matched_switch_times: Vec<Matched>,
 }
 
 /// How the error of a run is measured.
@@ -131,11 +153,12 @@ impl Measure {
         }
     }
 
-    fn error(&self, run: &ModelRun) -> f64 {
+    fn error(&self, out: &Outcome) -> f64 {
         match self {
-            Measure::Published(y, _) => max_relative_error(&run.final_state, y),
-            Measure::Final(r) => max_relative_error(&run.final_state, &r.final_state),
+            Measure::Published(y, _) => max_relative_error(&out.final_state, y),
+            Measure::Final(r) => max_relative_error(&out.final_state, &r.final_state),
             Measure::Trajectory { idx, reference } => {
+                let Some(run) = &out.run else { return f64::NAN };
                 if run.samples.t != reference.samples.t {
                     return f64::NAN;
                 }
@@ -152,6 +175,98 @@ impl Measure {
                 err
             }
         }
+    }
+
+    /// The switch-time error of `out` against the computed reference, for stick–slip
+    /// models ([`Measure::Trajectory`]); `None` for the others.
+    fn switch_error(&self, out: &Outcome) -> Option<f64> {
+        match self {
+            Measure::Trajectory { reference, .. } => {
+                let run = out.run.as_ref()?;
+                let times = |r: &ModelRun| r.switches.iter().map(|s| s.t).collect::<Vec<_>>();
+                Some(switch_time_error(&times(run), &times(reference), reference.t_end - reference.t0))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The error of a run's stick/slip switch times `t` against the reference's `r`, over a
+/// run of length `span`: `max_i |t_i - r_i| / span`, so that `-log10` of it counts the
+/// correct digits of the switch times on the run's time scale; infinite when the runs
+/// do not switch the same number of times (a missed or extra stick phase is no digit
+/// right), and 0 when neither switches.
+#[must_use]
+pub fn switch_time_error(t: &[f64], r: &[f64], span: f64) -> f64 {
+    if t.len() != r.len() {
+        return f64::INFINITY;
+    }
+    t.iter().zip(r).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / span
+}
+
+/// diffsol run natively through its own `OdeBuilder` closure API
+/// (`stickslip_solvers::methods::diffsol::native`), on each of its dense backends: the
+/// peers as diffsol's users run them, beside the adapters. Test-set ODEs only (identity
+/// mass, analytic Jacobian, no switches).
+pub const NATIVE_PEERS: [(&str, DiffsolBackend); 2] =
+    [("diffsol-native-nalgebra", DiffsolBackend::Nalgebra), ("diffsol-native-faer", DiffsolBackend::Faer)];
+
+/// One configuration of the study: a registered method, or a native diffsol peer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Config {
+    Method(&'static str),
+    Native(&'static str, DiffsolBackend),
+}
+
+impl Config {
+    fn name(self) -> &'static str {
+        match self {
+            Config::Method(m) | Config::Native(m, _) => m,
+        }
+    }
+}
+
+/// What one run gives the study: the final state, the work, the time of building the
+/// solver and integrating, and for registered methods the whole run (samples and
+/// switches, for the trajectory and switch-time errors).
+struct Outcome {
+    final_state: Vec<f64>,
+    stats: Stats,
+    wall_s: f64,
+    atol: AtolOut,
+    run: Option<ModelRun>,
+}
+
+impl Outcome {
+    fn of_run(run: ModelRun) -> Self {
+        Self {
+            final_state: run.final_state.clone(),
+            stats: run.stats,
+            wall_s: run.wall_s,
+            atol: AtolOut::from(&run.options.atol),
+            run: Some(run),
+        }
+    }
+
+    /// A native diffsol run. Its counts are diffsol's: accepted steps, error-test
+    /// failures as rejections, its right-hand-side calls, its Jacobians (each built
+    /// from `n` products `J v`, counted as one evaluation) and its LU set-ups.
+    fn of_native(inst: &ModelInstance, opts: &Options, name: &str, backend: DiffsolBackend) -> Result<Self, CliError> {
+        let n = inst.y0.len();
+        let atol = opts.atol_vector(n);
+        let r = native::solve_bdf(&*inst.problem, inst.t0, &inst.y0, inst.t_end, backend, opts.rtol, &atol)
+            .map_err(|e| CliError::Analysis(format!("{name} failed on {}: {e}", inst.name)))?;
+        let stats = Stats {
+            steps: r.steps,
+            rejected: r.error_test_failures,
+            error_test_failures: r.error_test_failures,
+            rhs_evals: r.rhs_evals,
+            jac_evals: r.jac_products.div_ceil(n.max(1)),
+            lu_decomps: r.lu_setups,
+            newton_iters: r.newton_iters,
+            ..Stats::default()
+        };
+        Ok(Self { final_state: r.y, stats, wall_s: r.wall_s, atol: AtolOut::from(&opts.atol), run: None })
     }
 }
 
@@ -245,6 +360,10 @@ struct Matched {
     target_scd: f64,
     wall_s: Option<f64>,
     speedup_vs_diffsol_bdf: Option<f64>,
+    /// Against the fastest diffsol configuration (adapters and native runs, every
+    /// backend) that reaches the target in this run, and which one that was.
+    speedup_vs_fastest_diffsol: Option<f64>,
+    fastest_diffsol: Option<&'static str>,
     /// Work at the target, interpolated like the time (log-linear in scd).
     steps: Option<f64>,
     rhs_evals: Option<f64>,
@@ -252,9 +371,16 @@ struct Matched {
     lu_decomps: Option<f64>,
 }
 
-fn matched_accuracy(rows: &[Row], methods: &[&'static str]) -> Vec<Matched> {
+/// Whether `method` is one of diffsol's configurations (an adapter or a native run).
+fn is_diffsol(method: &str) -> bool {
+    method.starts_with("diffsol-")
+}
+
+/// The matched-accuracy table over the accuracy `scd_of` gives each row (the
+/// trajectory or final-state digits, or the switch-time digits).
+fn matched_accuracy(rows: &[Row], methods: &[&'static str], scd_of: &dyn Fn(&Row) -> f64) -> Vec<Matched> {
     let curve = |m: &str, f: &dyn Fn(&Row) -> f64| -> Vec<(f64, f64)> {
-        rows.iter().filter(|r| r.method == m).map(|r| (r.scd, f(r))).collect()
+        rows.iter().filter(|r| r.method == m).map(|r| (scd_of(r), f(r))).collect()
     };
     let at = |m: &str, f: &dyn Fn(&Row) -> f64, t: f64| value_at_scd(&curve(m, f), t);
     let mut out = Vec::new();
@@ -266,6 +392,11 @@ fn matched_accuracy(rows: &[Row], methods: &[&'static str]) -> Vec<Matched> {
                 (Some(b), Some(w)) if methods.contains(&BASELINE) => Some(b / w),
                 _ => None,
             };
+            let fastest = methods
+                .iter()
+                .filter(|d| is_diffsol(d))
+                .filter_map(|&d| at(d, &|r| r.wall_s, t).map(|w| (d, w)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
             // Work counts of 0 (e.g. no Jacobian) stay 0 rather than absent.
             let work = |f: &dyn Fn(&Row) -> f64| {
                 wall.and_then(|_| {
@@ -283,6 +414,8 @@ fn matched_accuracy(rows: &[Row], methods: &[&'static str]) -> Vec<Matched> {
                 target_scd: t,
                 wall_s: wall,
                 speedup_vs_diffsol_bdf: speedup,
+                speedup_vs_fastest_diffsol: wall.zip(fastest).map(|(w, (_, f))| f / w),
+                fastest_diffsol: wall.and(fastest).map(|(d, _)| d),
                 steps: work(&|r| r.steps as f64),
                 rhs_evals: work(&|r| r.rhs_evals as f64),
                 jac_evals: work(&|r| r.jac_evals as f64),
@@ -293,10 +426,23 @@ fn matched_accuracy(rows: &[Row], methods: &[&'static str]) -> Vec<Matched> {
     out
 }
 
-fn matched_csv_bytes(model: &str, rows: &[Matched]) -> Result<Vec<u8>, CliError> {
+fn matched_csv_bytes(file: &str, model: &str, rows: &[Matched]) -> Result<Vec<u8>, CliError> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let e = |e: csv::Error| bad(format!("cannot format matched_accuracy.csv: {e}"));
-    w.write_record(["model", "method", "target_scd", "wall_s", "speedup_vs_diffsol_bdf"]).map_err(e)?;
+    let e = |e: csv::Error| bad(format!("cannot format {file}: {e}"));
+    w.write_record([
+        "model",
+        "method",
+        "target_scd",
+        "wall_s",
+        "speedup_vs_diffsol_bdf",
+        "speedup_vs_fastest_diffsol",
+        "fastest_diffsol",
+        "steps",
+        "rhs_evals",
+        "jac_evals",
+        "lu_decomps",
+    ])
+    .map_err(e)?;
     let opt = |x: Option<f64>| x.map_or(String::new(), fmt_num);
     for r in rows {
         w.write_record([
@@ -305,29 +451,36 @@ fn matched_csv_bytes(model: &str, rows: &[Matched]) -> Result<Vec<u8>, CliError>
             fmt_num(r.target_scd),
             opt(r.wall_s),
             opt(r.speedup_vs_diffsol_bdf),
+            opt(r.speedup_vs_fastest_diffsol),
+            r.fastest_diffsol.unwrap_or("").to_string(),
+            opt(r.steps),
+            opt(r.rhs_evals),
+            opt(r.jac_evals),
+            opt(r.lu_decomps),
         ])
         .map_err(e)?;
     }
-    w.into_inner().map_err(|e| bad(format!("cannot format matched_accuracy.csv: {e}")))
+    w.into_inner().map_err(|e| bad(format!("cannot format {file}: {e}")))
 }
 
 /// The matched-accuracy table for stdout: one line per method, per target the
-/// time in ms and the speed-up against [`BASELINE`].
-fn matched_table(model: &str, rows: &[Matched], methods: &[&'static str]) -> String {
+/// time in ms and the speed-up against the fastest diffsol configuration.
+fn matched_table(what: &str, rows: &[Matched], methods: &[&'static str]) -> String {
     use std::fmt::Write as _;
-    let mut s = format!("matched accuracy on {model}: wall time [ms] (speed-up vs {BASELINE}); - = not reached\n");
-    let _ = write!(s, "{:<18}", "method");
+    let mut s =
+        format!("matched accuracy on {what}: wall time [ms] (speed-up vs the fastest diffsol); - = not reached\n");
+    let _ = write!(s, "{:<24}", "method");
     for t in TARGET_SCD {
         let _ = write!(s, "{:>20}", format!("scd {t}"));
     }
     s.push('\n');
     for &m in methods {
-        let _ = write!(s, "{m:<18}");
+        let _ = write!(s, "{m:<24}");
         for t in TARGET_SCD {
             let cell = rows.iter().find(|r| r.method == m && r.target_scd == t).and_then(|r| r.wall_s.map(|w| (w, r)));
             let txt = match cell {
                 None => "-".to_string(),
-                Some((w, r)) => match r.speedup_vs_diffsol_bdf {
+                Some((w, r)) => match r.speedup_vs_fastest_diffsol {
                     Some(x) => format!("{:.3} ({x:.2}x)", 1e3 * w),
                     None => format!("{:.3}", 1e3 * w),
                 },
@@ -363,8 +516,11 @@ fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
         "rhs_evals",
         "jac_evals",
         "lu_decomps",
+        "switch_error",
+        "switch_scd",
     ])
     .map_err(e)?;
+    let opt = |x: Option<f64>| x.map_or(String::new(), fmt_num);
     for r in rows {
         w.write_record([
             r.model.to_string(),
@@ -379,6 +535,8 @@ fn csv_bytes(rows: &[Row]) -> Result<Vec<u8>, CliError> {
             r.rhs_evals.to_string(),
             r.jac_evals.to_string(),
             r.lu_decomps.to_string(),
+            opt(r.switch_error),
+            opt(r.switch_scd),
         ])
         .map_err(e)?;
     }
@@ -412,30 +570,59 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     rtols.sort_by(|a, b| b.total_cmp(a));
     rtols.dedup();
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
-    let mut skipped = Vec::new();
-    let mut methods: Vec<&'static str> = Vec::new();
-    let requested: Vec<&'static registry::MethodInfo> = if args.methods.is_empty() {
-        registry::methods().collect()
+    // Native diffsol takes ODEs with an analytic Jacobian and no switches.
+    let native_refusal = if !inst.problem.mass().is_identity() {
+        Some(format!("{} has a mass matrix; native diffsol is driven here for ODEs only", inst.name))
+    } else if inst.sliding_velocity.is_some() {
+        Some(format!(
+            "{} switches between stick and slip; native diffsol has no hybrid driver here (the diffsol adapters, which \
+             restart diffsol at every switch, are its peers)",
+            inst.name
+        ))
+    } else if !inst.problem.jacobian(
+        inst.t0,
+        &inst.y0,
+        &mut stickslip_solvers::DenseMatrix::zeros(inst.y0.len(), inst.y0.len()),
+    ) {
+        Some(format!("{} has no analytic Jacobian for the native driver's J v products", inst.name))
     } else {
-        let mut v = Vec::new();
+        None
+    };
+    let mut skipped = Vec::new();
+    let mut requested: Vec<Config> = Vec::new();
+    if args.methods.is_empty() {
+        requested.extend(registry::methods().map(|i| Config::Method(i.name)));
+        if native_refusal.is_none() {
+            requested.extend(NATIVE_PEERS.iter().map(|&(m, b)| Config::Native(m, b)));
+        }
+    } else {
         for m in &args.methods {
-            let info = registry::method_info(m.trim()).map_err(CliError::Setup)?;
-            if !v.iter().any(|i: &&registry::MethodInfo| i.name == info.name) {
-                v.push(info);
+            let m = m.trim();
+            let config = match NATIVE_PEERS.iter().find(|p| p.0 == m) {
+                Some(&(name, b)) => Config::Native(name, b),
+                None => Config::Method(registry::method_info(m).map_err(CliError::Setup)?.name),
+            };
+            if !requested.contains(&config) {
+                requested.push(config);
             }
         }
-        v
-    };
-    for info in requested {
-        if is_dae && !info.dae {
-            skipped.push(Skipped {
-                method: info.name.to_string(),
-                reason: format!("{} is a DAE (singular mass matrix); {} is explicit", inst.name, info.name),
-            });
-        } else {
-            methods.push(info.name);
+    }
+    let mut configs: Vec<Config> = Vec::new();
+    for config in requested {
+        let refusal = match config {
+            Config::Method(m) => {
+                let info = registry::method_info(m).map_err(CliError::Setup)?;
+                (is_dae && !info.dae)
+                    .then(|| format!("{} is a DAE (singular mass matrix); {} is explicit", inst.name, info.name))
+            }
+            Config::Native(..) => native_refusal.clone(),
+        };
+        match refusal {
+            Some(reason) => skipped.push(Skipped { method: config.name().to_string(), reason }),
+            None => configs.push(config),
         }
     }
+    let methods: Vec<&'static str> = configs.iter().map(|c| c.name()).collect();
     let model = inst.name;
     let names = inst.state_names.clone();
     let t_end = inst.t_end;
@@ -472,58 +659,82 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     };
     let (error_measure, reference) = measure.describe(&names);
 
-    let mut rows = Vec::new();
-    let mut failures = Vec::new();
-    for &m in &methods {
-        for &rtol in &rtols {
-            // One run: the model built afresh (not timed), then the stepper built
-            // and integrated (timed, as `ModelRun::wall_s`).
-            let once = || -> Result<ModelRun, CliError> {
-                let inst = build_model(model, &settings)?;
-                let opts = options_at(rtol, &inst)?;
-                runner::run(inst, m, opts, measure.grid(), false)
-            };
-            let first = match once() {
-                Ok(r) => r,
-                Err(e) => {
-                    let line = e.line();
-                    crate::output::note(&format!(
-                        "note: {m} at rtol {}: {}",
-                        fmt_num(rtol),
-                        line.trim_start_matches("error: ")
-                    ));
-                    failures.push(format!("{m} rtol {}: {}", fmt_num(rtol), line.trim_start_matches("error: ")));
-                    continue;
-                }
-            };
-            let error = measure.error(&first);
-            let k = ((MIN_MEASUREMENT / first.wall_s.max(1e-9)).ceil() as usize).clamp(1, 100_000);
-            let mut per_run = Vec::with_capacity(repeats);
-            for _ in 0..repeats {
-                let mut total = 0.0;
-                for _ in 0..k {
-                    total += once()?.wall_s;
-                }
-                per_run.push(total / k as f64);
-            }
-            let s = first.stats;
-            rows.push(Row {
-                model,
-                method: m,
-                rtol,
-                atol: AtolOut::from(&first.options.atol),
-                error,
-                scd: -error.log10(),
-                wall_s: median(per_run),
-                steps: s.steps,
-                rejected: s.rejected,
-                rhs_evals: s.rhs_evals,
-                jac_evals: s.jac_evals,
-                lu_decomps: s.lu_decomps,
-                measurements: repeats,
-                runs_per_measurement: k,
-            });
+    // One run: the model built afresh (not timed), then the solver built and the
+    // integration run (timed). The first run of each configuration samples the grid the
+    // error measure needs; the timed ones sample nothing, so output is not timed (the
+    // sampling is by interpolation and does not change the steps: checked below).
+    let once = |config: Config, rtol: f64, grid: Grid| -> Result<Outcome, CliError> {
+        let inst = build_model(model, &settings)?;
+        let opts = options_at(rtol, &inst)?;
+        match config {
+            Config::Method(m) => Ok(Outcome::of_run(runner::run(inst, m, opts, grid, false)?)),
+            Config::Native(m, b) => Outcome::of_native(&inst, &opts, m, b),
         }
+    };
+    let mut first_runs: Vec<(Config, f64, Outcome, usize)> = Vec::new();
+    let mut failures = Vec::new();
+    for &config in &configs {
+        for &rtol in &rtols {
+            match once(config, rtol, measure.grid()) {
+                Ok(first) => {
+                    let k = ((MIN_MEASUREMENT / first.wall_s.max(1e-9)).ceil() as usize).clamp(1, 100_000);
+                    first_runs.push((config, rtol, first, k));
+                }
+                Err(e) => {
+                    let m = config.name();
+                    let line = e.line();
+                    let why = line.trim_start_matches("error: ");
+                    crate::output::note(&format!("note: {m} at rtol {}: {why}", fmt_num(rtol)));
+                    failures.push(format!("{m} rtol {}: {why}", fmt_num(rtol)));
+                }
+            }
+        }
+    }
+    // Timed measurements in rounds, each round going once over every configuration,
+    // so that a slow spell of a shared machine falls on all of them alike.
+    let mut per_run: Vec<Vec<f64>> = vec![Vec::with_capacity(repeats); first_runs.len()];
+    for _ in 0..repeats {
+        for ((config, rtol, first, k), times) in first_runs.iter().zip(per_run.iter_mut()) {
+            let mut total = 0.0;
+            for _ in 0..*k {
+                let o = once(*config, *rtol, Grid::Count(2))?;
+                if o.stats != first.stats {
+                    return Err(CliError::Analysis(format!(
+                        "{} at rtol {}: a timed run did different work from the measured one ({:?} vs {:?})",
+                        config.name(),
+                        fmt_num(*rtol),
+                        o.stats,
+                        first.stats
+                    )));
+                }
+                total += o.wall_s;
+            }
+            times.push(total / *k as f64);
+        }
+    }
+    let mut rows = Vec::new();
+    for ((config, rtol, first, k), times) in first_runs.into_iter().zip(per_run) {
+        let error = measure.error(&first);
+        let switch_error = measure.switch_error(&first);
+        let s = first.stats;
+        rows.push(Row {
+            model,
+            method: config.name(),
+            rtol,
+            atol: first.atol,
+            error,
+            scd: -error.log10(),
+            wall_s: median(times),
+            steps: s.steps,
+            rejected: s.rejected,
+            rhs_evals: s.rhs_evals,
+            jac_evals: s.jac_evals,
+            lu_decomps: s.lu_decomps,
+            measurements: repeats,
+            runs_per_measurement: k,
+            switch_error,
+            switch_scd: switch_error.map(|e| -e.log10()),
+        });
     }
     let given = if args.set.is_empty() { String::new() } else { format!("{}; ", args.set.join(", ")) };
     let caption = format!(
@@ -541,9 +752,19 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let ch = chart(model, &rows, &methods, caption, &y_label);
     let png = crate::plot::png(&ch).map_err(|e| bad(format!("cannot draw work_precision.png: {e}")))?;
     let svg = crate::plot::svg(&ch).map_err(|e| bad(format!("cannot draw work_precision.svg: {e}")))?;
-    let matched = matched_accuracy(&rows, &methods);
+    let matched = matched_accuracy(&rows, &methods, &|r| r.scd);
+    let has_switches = rows.iter().any(|r| r.switch_scd.is_some());
+    let matched_switches = if has_switches {
+        matched_accuracy(&rows, &methods, &|r| r.switch_scd.unwrap_or(f64::NAN))
+    } else {
+        Vec::new()
+    };
     staging.write("work_precision.csv", &csv_bytes(&rows)?)?;
-    staging.write("matched_accuracy.csv", &matched_csv_bytes(model, &matched)?)?;
+    staging.write("matched_accuracy.csv", &matched_csv_bytes("matched_accuracy.csv", model, &matched)?)?;
+    if has_switches {
+        let bytes = matched_csv_bytes("matched_switch_times.csv", model, &matched_switches)?;
+        staging.write("matched_switch_times.csv", &bytes)?;
+    }
     staging.write("work_precision.png", &png)?;
     staging.write("work_precision.svg", svg.as_bytes())?;
     let manifest = Manifest {
@@ -559,7 +780,9 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         atol_rule,
         timing_rule: format!(
             "wall_s = median over {repeats} measurements of (time of k runs) / k, k chosen so that a measurement \
-             takes > {MIN_MEASUREMENT} s; a run = building the stepper and integrating (the model build is not timed)"
+             takes > {MIN_MEASUREMENT} s; the measurements go in rounds over every configuration (interleaved); a \
+             run = building the solver and integrating, without output sampling (the model build is not timed; \
+             native diffsol: building diffsol's problem and solver and integrating)"
         ),
         methods: methods.clone(),
         rtols: rtols.clone(),
@@ -568,22 +791,29 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         failures,
         matched_rule: format!(
             "per method, ln(wall_s) (and ln of each work count) interpolated linearly in scd on the first segment, in \
-             tolerance order, whose measured end points bracket the target; no extrapolation; speedup = \
-             wall_s({BASELINE}) / wall_s(method)"
+             tolerance order, whose measured end points bracket the target; no extrapolation; \
+             speedup_vs_diffsol_bdf = wall_s({BASELINE}) / wall_s(method); speedup_vs_fastest_diffsol = the least \
+             wall_s of the diffsol configurations (names diffsol-*) at the target / wall_s(method); \
+             matched_switch_times: the same on switch_scd = -log10(max |t_switch - t_switch,ref| / (t_end - t0))"
         ),
         matched_accuracy: matched.clone(),
+        matched_switch_times: matched_switches.clone(),
     };
     let mut json = serde_json::to_string_pretty(&manifest)?;
     json.push('\n');
     staging.write("manifest.json", json.as_bytes())?;
     staging.commit(Some("manifest.json"))?;
     crate::output::out(&matched_table(model, &matched, &methods))?;
+    if has_switches {
+        crate::output::out(&matched_table(&format!("{model} switch times"), &matched_switches, &methods))?;
+    }
     crate::outln!(
         "work-precision: {model}, {} methods x {} tolerances, {} rows; wrote work_precision.csv, .png, .svg, \
-         matched_accuracy.csv and manifest.json to {}",
+         matched_accuracy.csv{} and manifest.json to {}",
         methods.len(),
         rtols.len(),
         rows.len(),
+        if has_switches { ", matched_switch_times.csv" } else { "" },
         args.out.display()
     )
 }
@@ -628,13 +858,15 @@ mod tests {
             lu_decomps: 100,
             measurements: 3,
             runs_per_measurement: 1,
+            switch_error: None,
+            switch_scd: None,
         }
     }
 
     #[test]
     fn speedups_against_the_baseline() {
         let rows = [row("a", 3.0, 1e-3), row("a", 7.0, 1e-3), row(BASELINE, 3.0, 4e-3), row(BASELINE, 5.0, 4e-3)];
-        let m = matched_accuracy(&rows, &["a", BASELINE]);
+        let m = matched_accuracy(&rows, &["a", BASELINE], &|r| r.scd);
         assert_eq!(m.len(), 2 * TARGET_SCD.len());
         let get = |method: &str, t: f64| m.iter().find(|r| r.method == method && r.target_scd == t).unwrap();
         assert_eq!(get("a", 4.0).speedup_vs_diffsol_bdf, Some(4.0));
@@ -646,5 +878,39 @@ mod tests {
         assert_eq!(get("a", 8.0).wall_s, None);
         let table = matched_table("m", &m, &["a", BASELINE]);
         assert!(table.contains("4.00x") && table.contains('-'), "{table}");
+    }
+
+    /// The fastest diffsol configuration is chosen per target among the methods named
+    /// diffsol-*: here the native run is faster at scd 4 (1 ms against the adapter's
+    /// 4 ms) and the only one to reach scd 6, so method "a" (0.5 ms at both) is 2x
+    /// against it at both targets, while against the adapter alone it is 8x at 4.
+    #[test]
+    fn speedups_against_the_fastest_diffsol_configuration() {
+        let native = "diffsol-native-nalgebra";
+        let rows = [
+            row("a", 3.0, 5e-4),
+            row("a", 7.0, 5e-4),
+            row(BASELINE, 3.0, 4e-3),
+            row(BASELINE, 5.0, 4e-3),
+            row(native, 3.0, 1e-3),
+            row(native, 7.0, 1e-3),
+        ];
+        let m = matched_accuracy(&rows, &["a", BASELINE, native], &|r| r.scd);
+        let get = |method: &str, t: f64| m.iter().find(|r| r.method == method && r.target_scd == t).unwrap();
+        assert_eq!(get("a", 4.0).speedup_vs_diffsol_bdf, Some(8.0));
+        assert_eq!(get("a", 4.0).speedup_vs_fastest_diffsol, Some(2.0));
+        assert_eq!(get("a", 4.0).fastest_diffsol, Some(native));
+        assert_eq!(get("a", 6.0).speedup_vs_fastest_diffsol, Some(2.0));
+        assert_eq!(get(BASELINE, 4.0).speedup_vs_fastest_diffsol, Some(0.25));
+        assert_eq!(get("a", 8.0).fastest_diffsol, None, "a does not reach 8");
+    }
+
+    /// The switch-time error: the largest shift of a switch over the run's length;
+    /// a different number of switches is infinitely wrong; no switches, no error.
+    #[test]
+    fn switch_time_error_over_the_span() {
+        assert!((switch_time_error(&[0.1, 0.2500], &[0.1, 0.2502], 2.0) - 1e-4).abs() < 1e-15);
+        assert_eq!(switch_time_error(&[0.1], &[0.1, 0.2], 2.0), f64::INFINITY);
+        assert_eq!(switch_time_error(&[], &[], 2.0), 0.0);
     }
 }

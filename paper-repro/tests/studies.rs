@@ -150,13 +150,21 @@ fn work_precision_table() {
             "rejected",
             "rhs_evals",
             "jac_evals",
-            "lu_decomps"
+            "lu_decomps",
+            "switch_error",
+            "switch_scd"
         ]
     );
     let rows = records(&out.join("work_precision.csv"));
-    let all = methods();
+    // Every registered method, and diffsol run natively on both backends (HIRES is an
+    // ODE with an analytic Jacobian and no switches).
+    let mut all: Vec<String> = methods().into_iter().map(|(m, _)| m).collect();
+    all.extend(["diffsol-native-nalgebra".to_string(), "diffsol-native-faer".to_string()]);
     assert_eq!(rows.len(), all.len() * 3, "one row per method and tolerance");
-    for (m, _) in &all {
+    for r in &rows {
+        assert!(r["switch_error"].is_empty() && r["switch_scd"].is_empty(), "HIRES does not switch: {r:?}");
+    }
+    for m in &all {
         let mine: Vec<&BTreeMap<String, String>> = rows.iter().filter(|r| &r["method"] == m).collect();
         assert_eq!(mine.len(), 3, "{m}");
         for r in &mine {
@@ -199,13 +207,15 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
     assert_eq!(m["skipped"][0]["method"], "dopri5");
 
     // The grinder has no published reference: a tight rodas5p run is the reference.
+    // It switches between stick and slip, so the switch times are measured too, and
+    // native diffsol (no hybrid driver) is skipped with its reason.
     let out = dir.join("grinder");
     let o = run(&[
         "work-precision",
         "--model",
         "grinder",
         "--methods",
-        "rodas5p",
+        "rodas5p,diffsol-native-nalgebra",
         "--rtols",
         "1e-5,1e-8",
         "--set",
@@ -220,6 +230,14 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
     let rows = records(&out.join("work_precision.csv"));
     assert_eq!(rows.len(), 2);
     assert!(num(&rows[0], "error") > num(&rows[1], "error"), "{rows:?}");
+    assert_eq!(m["skipped"][0]["method"], "diffsol-native-nalgebra");
+    assert!(m["skipped"][0]["reason"].as_str().unwrap().contains("stick and slip"), "{}", m["skipped"]);
+    // The switch times of a run at rtol 1e-8 are closer to the reference's than at
+    // 1e-5, and both have at least 3 digits on the run's time scale.
+    let (s5, s8) = (num(&rows[0], "switch_scd"), num(&rows[1], "switch_scd"));
+    assert!(s8 > s5 && s5 > 3.0, "switch digits {s5} (1e-5), {s8} (1e-8)");
+    assert!(out.join("matched_switch_times.csv").is_file());
+    assert_eq!(m["matched_switch_times"].as_array().unwrap().len(), 4, "1 method x 4 targets");
 }
 
 #[test]
@@ -272,7 +290,19 @@ fn work_precision_matched_accuracy() {
     let mut r = csv::Reader::from_path(&path).unwrap();
     assert_eq!(
         r.headers().unwrap().iter().collect::<Vec<_>>(),
-        ["model", "method", "target_scd", "wall_s", "speedup_vs_diffsol_bdf"]
+        [
+            "model",
+            "method",
+            "target_scd",
+            "wall_s",
+            "speedup_vs_diffsol_bdf",
+            "speedup_vs_fastest_diffsol",
+            "fastest_diffsol",
+            "steps",
+            "rhs_evals",
+            "jac_evals",
+            "lu_decomps"
+        ]
     );
     let rows = records(&path);
     assert_eq!(rows.len(), 2 * 4, "2 methods x 4 targets");

@@ -1,114 +1,32 @@
-//! Native diffsol: the test-set problems solved with diffsol's own `OdeBuilder` closure
-//! API, as diffsol's README and examples do it, on its nalgebra backend (its default)
-//! and on faer. The closures evaluate our models' functions: the right-hand side, and
-//! the Jacobian-vector product `J v` from the model's analytic Jacobian (what a user
-//! with a hand-written Jacobian passes to `rhs_implicit`). Nothing of our solvers is
-//! involved: diffsol builds its Jacobian from those products, chooses its own first step
-//! and controls the error as it does.
-//!
-//! The one departure from diffsol's defaults is its two limits, which a user meets on
-//! these problems and then raises: the step limit (5000 by default; OREGO and VDPOL need
-//! more at tight tolerances) is lifted, and the absolute minimum step (machine epsilon,
-//! which ROBER's first steps of about 1e-19 s fall below) is lowered to the smallest
-//! positive double, as in our adapters (`solvers/src/methods/diffsol`).
+//! Native diffsol on a catalog model: [`stickslip_solvers::methods::diffsol::native`]
+//! (diffsol's BDF through its own `OdeBuilder` closure API, as its README and examples do
+//! it, on nalgebra or faer) from the model's `t0` and `y0` to its `t_end`.
 
-use std::cell::{Cell, RefCell};
-
-use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverStopReason, VectorRef};
-use diffsol_la::MatrixRef;
 use stickslip_models::ModelInstance;
-use stickslip_solvers::methods::diffsol::{Backend, Faer, Nalgebra};
+pub use stickslip_solvers::methods::diffsol::native::{NativeError, NativeRun};
 use stickslip_solvers::options::DiffsolBackend;
-use stickslip_solvers::DenseMatrix;
-
-/// What a native run did.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NativeRun {
-    /// Final state at the model's `t_end`.
-    pub y: Vec<f64>,
-    /// The first step diffsol chose (its own heuristic).
-    pub h0: f64,
-    /// Accepted steps.
-    pub steps: usize,
-    /// Error-test failures.
-    pub error_test_failures: usize,
-    /// Newton iterations.
-    pub newton_iters: usize,
-    /// Jacobian/LU setups (diffsol's `number_of_linear_solver_setups`).
-    pub lu_setups: usize,
-    /// Right-hand-side calls made by diffsol (the closures count them).
-    pub rhs_evals: usize,
-    /// Jacobian-vector products made by diffsol.
-    pub jac_products: usize,
-}
 
 /// Solves `inst` (an ODE with an identity mass matrix and an analytic Jacobian: the
-/// test-set problems HIRES, ROBER, OREGO, VDPOL) from its `t0` to its `t_end` with
-/// diffsol's BDF on `backend`, at `rtol` and the per-component `atol`.
+/// test-set problems HIRES, ROBER, OREGO, VDPOL, POLLU) from its `t0` to its `t_end`
+/// with diffsol's BDF on `backend`, at `rtol` and the per-component `atol`.
 ///
 /// # Errors
-/// diffsol's error, as text; a model without an analytic Jacobian.
-pub fn solve_bdf(inst: &ModelInstance, backend: DiffsolBackend, rtol: f64, atol: &[f64]) -> Result<NativeRun, String> {
-    match backend {
-        DiffsolBackend::Nalgebra => solve::<Nalgebra>(inst, rtol, atol),
-        DiffsolBackend::Faer => solve::<Faer>(inst, rtol, atol),
-    }
-}
-
-fn solve<B: Backend>(inst: &ModelInstance, rtol: f64, atol: &[f64]) -> Result<NativeRun, String>
-where
-    for<'b> &'b B::V: VectorRef<B::V>,
-    for<'b> &'b B::M: MatrixRef<B::M>,
-{
-    let model = &inst.problem;
-    let n = inst.y0.len();
-    let y0 = inst.y0.clone();
-    let jac = RefCell::new(DenseMatrix::zeros(n, n));
-    let (rhs_evals, jac_products) = (Cell::new(0), Cell::new(0));
-    let mut problem = OdeBuilder::<B::M>::new()
-        .t0(inst.t0)
-        .rtol(rtol)
-        .atol(atol.iter().copied())
-        .rhs_implicit(
-            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
-                rhs_evals.set(rhs_evals.get() + 1);
-                model.rhs(t, x, y);
-            },
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                jac_products.set(jac_products.get() + 1);
-                let mut j = jac.borrow_mut();
-                j.fill_zero();
-                let analytic = model.jacobian(t, x, &mut j);
-                assert!(analytic, "the native diffsol driver needs an analytic Jacobian");
-                j.mul_vec(v, y);
-            },
-        )
-        .init(move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0), n)
-        .build()
-        .map_err(|e| e.to_string())?;
-    problem.ode_options.max_number_timesteps = usize::MAX;
-    problem.ode_options.min_timestep = f64::MIN_POSITIVE;
-    let mut solver = problem.bdf::<B::Lu>().map_err(|e| e.to_string())?;
-    let h0 = solver.state().h;
-    solver.set_stop_time(inst.t_end).map_err(|e| e.to_string())?;
-    loop {
-        match solver.step().map_err(|e| e.to_string())? {
-            OdeSolverStopReason::TstopReached => break,
-            OdeSolverStopReason::InternalTimestep | OdeSolverStopReason::RootFound(..) => {}
-        }
-    }
-    let st = solver.get_statistics().clone();
-    let y = B::slice(solver.state().y).to_vec();
-    Ok(NativeRun {
-        y,
-        h0,
-        steps: st.number_of_steps,
-        error_test_failures: st.number_of_error_test_failures,
-        newton_iters: st.number_of_nonlinear_solver_iterations,
-        lu_setups: st.number_of_linear_solver_setups,
-        rhs_evals: rhs_evals.get(),
-        jac_products: jac_products.get(),
-    })
+/// As [`stickslip_solvers::methods::diffsol::native::solve_bdf`].
+pub fn solve_bdf(
+    inst: &ModelInstance,
+    backend: DiffsolBackend,
+    rtol: f64,
+    atol: &[f64],
+) -> Result<NativeRun, NativeError> {
+    stickslip_solvers::methods::diffsol::native::solve_bdf(
+        &*inst.problem,
+        inst.t0,
+        &inst.y0,
+        inst.t_end,
+        backend,
+        rtol,
+        atol,
+    )
 }
 
 #[cfg(test)]

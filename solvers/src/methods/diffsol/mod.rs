@@ -60,6 +60,7 @@ pub mod backend;
 #[macro_use]
 mod cell;
 pub(crate) mod equations;
+pub mod native;
 
 use std::cell::RefCell;
 use std::marker::PhantomData;
