@@ -122,6 +122,12 @@ fn factor_sized<T: LuScalar>(n: usize, a: &mut [T], perm: &mut [usize], perm_inv
         }
         for cj in right.chunks_exact_mut(n) {
             let akj = cj[k];
+            // A zero in the pivot row leaves its column as it is (Hairer's DEC in
+            // RADAU5 skips it too): the update of sparse Jacobians (POLLU, the
+            // grinder) shrinks to their nonzeros, and a dense one pays one branch.
+            if akj == T::ZERO {
+                continue;
+            }
             for (c, &l) in cj[k + 1..].iter_mut().zip(lk.iter()) {
                 *c -= l * akj;
             }
