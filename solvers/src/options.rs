@@ -195,6 +195,7 @@ impl Options {
             "bdf.suppress_algebraic" => self.bdf.suppress_algebraic = Some(flag()?),
             "bdf.ndf" => self.bdf.ndf = flag()?,
             "bdf.nonnegative" => self.bdf.nonnegative = flag()?,
+            "bdf.eta_max_fx" => self.bdf.eta_max_fx = number()?,
             "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
             "diffsol.backend" => {
                 self.diffsol.backend = match value {
@@ -350,6 +351,10 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf.nonnegative",
         "bdf: keep the components the model declares non-negative (concentrations) from going negative (true) or ignore the declaration (false, as CVODE without constraints); default true",
     ),
+    (
+        "bdf.eta_max_fx",
+        "bdf: keep the step after an accepted step unless it can grow by at least this ratio (>= 1; CVODE's eta_max_fx); default 1.5",
+    ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
     ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra or faer; default nalgebra (diffsol's own default)"),
 ];
@@ -399,5 +404,21 @@ mod tests {
         assert!(v.validate_for_state(&[0.0, 1.0]).is_ok());
         assert!(v.validate_for_state(&[0.0]).is_err(), "length mismatch");
         assert!(Options::new(1e-6, -1.0).validate_for_state(&[1.0]).is_err());
+    }
+
+    /// `bdf.eta_max_fx` reaches the BDF options and is held to CVODE's range (a
+    /// ratio below 1 would keep a step that the error estimate says must shrink).
+    #[test]
+    fn bdf_fixed_step_bound() {
+        let mut o = Options::new(1e-6, 1e-8);
+        assert_eq!(o.bdf.eta_max_fx, 1.5, "CVODE's default");
+        o.set("bdf.eta_max_fx", "1").unwrap();
+        assert_eq!(o.bdf.eta_max_fx, 1.0);
+        assert!(o.validate(2).is_ok());
+        for bad in ["0.99", "NaN", "inf", "-1"] {
+            let mut o = Options::new(1e-6, 1e-8);
+            o.set("bdf.eta_max_fx", bad).unwrap();
+            assert!(o.validate(2).is_err(), "{bad}");
+        }
     }
 }

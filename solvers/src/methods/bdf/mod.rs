@@ -130,7 +130,7 @@ pub const BDF_INFO: MethodInfo = MethodInfo {
 };
 
 /// Options specific to [`Bdf`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BdfOptions {
     /// Highest order used (1..=5).
     pub max_order: usize,
@@ -152,11 +152,24 @@ pub struct BdfOptions {
     /// or ignore the declaration (`false`: as CVODE without constraints, for
     /// comparisons with codes that have none).
     pub nonnegative: bool,
+    /// After an accepted step the step size is kept when the proposed ratio
+    /// `h_new / h` is below this bound (CVODE's `eta_max_fx` of
+    /// `CVodeSetEtaFixedStepBounds`, default 1.5 there and here; at least 1): a
+    /// Nordsieck step change costs a rescaling and possibly a new LU, so CVODE only
+    /// changes when it gains 50 %. Shrinking before a failure is never proactive.
+    pub eta_max_fx: f64,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
-        Self { max_order: MAX_ORDER, fixed_order: false, suppress_algebraic: None, ndf: false, nonnegative: true }
+        Self {
+            max_order: MAX_ORDER,
+            fixed_order: false,
+            suppress_algebraic: None,
+            ndf: false,
+            nonnegative: true,
+            eta_max_fx: ETA_MAX_FX,
+        }
     }
 }
 
@@ -175,13 +188,19 @@ impl BdfOptions {
         if !(1..=MAX_ORDER).contains(&self.max_order) {
             return Err(SolverError::InvalidOption(format!("BDF order must be 1..=5, got {}", self.max_order)));
         }
+        if !(self.eta_max_fx.is_finite() && self.eta_max_fx >= 1.0) {
+            return Err(SolverError::InvalidOption(format!(
+                "bdf.eta_max_fx must be a finite number >= 1, got {}",
+                self.eta_max_fx
+            )));
+        }
         Ok(())
     }
 }
 
 // Constants of the step and order selection (CVODE's names in brackets).
-/// Smallest step ratio worth a change after an accepted step [THRESH].
-const ETA_THRESHOLD: f64 = 1.5;
+/// Default of [`BdfOptions::eta_max_fx`] [THRESH, ETA_MAX_FX_DEFAULT].
+const ETA_MAX_FX: f64 = 1.5;
 /// Largest step ratio on the first step after a start [ETAMX1].
 const ETA_MAX_FIRST: f64 = 1e4;
 /// Largest step ratio otherwise [ETAMX2, ETAMX3].
@@ -736,7 +755,7 @@ impl<P: OdeProblem> Bdf<P> {
             0.0
         };
         let best = eta_q.max(eta_lower).max(eta_higher);
-        if best < ETA_THRESHOLD {
+        if best < self.bdf.eta_max_fx {
             self.q_next = q;
             self.set_next_step(1.0);
         } else if best == eta_q {
@@ -763,7 +782,7 @@ impl<P: OdeProblem> Bdf<P> {
             self.h_next = hf.min(self.opts.h_max);
             return;
         }
-        let eta = if eta < ETA_THRESHOLD { 1.0 } else { eta.min(self.eta_max) };
+        let eta = if eta < self.bdf.eta_max_fx { 1.0 } else { eta.min(self.eta_max) };
         let eta = eta / (self.h * eta / self.opts.h_max).max(1.0);
         self.h_next = self.h * eta;
     }
