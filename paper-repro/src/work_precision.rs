@@ -600,7 +600,14 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
             let m = m.trim();
             let config = match NATIVE_PEERS.iter().find(|p| p.0 == m) {
                 Some(&(name, b)) => Config::Native(name, b),
-                None => Config::Method(registry::method_info(m).map_err(CliError::Setup)?.name),
+                None => match registry::method_info(m) {
+                    Ok(info) => Config::Method(info.name),
+                    Err(_) => {
+                        let known: Vec<&str> =
+                            registry::methods().map(|i| i.name).chain(NATIVE_PEERS.iter().map(|p| p.0)).collect();
+                        return Err(bad(format!("unknown method '{m}' (known: {})", known.join(", "))));
+                    }
+                },
             };
             if !requested.contains(&config) {
                 requested.push(config);
@@ -621,6 +628,10 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
             Some(reason) => skipped.push(Skipped { method: config.name().to_string(), reason }),
             None => configs.push(config),
         }
+    }
+    if configs.is_empty() {
+        let why: Vec<String> = skipped.iter().map(|s| format!("{}: {}", s.method, s.reason)).collect();
+        return Err(bad(format!("no method to run on {}: {}", inst.name, why.join("; "))));
     }
     let methods: Vec<&'static str> = configs.iter().map(|c| c.name()).collect();
     let model = inst.name;

@@ -250,6 +250,13 @@ fn work_precision_bad_input() {
     assert_bad(&["work-precision", "--model", "hires", "--rtols", "0", "--out", o]);
     assert_bad(&["work-precision", "--model", "hires", "--rtols", "-1e-6", "--out", o]);
     assert_bad(&["work-precision", "--model", "hires", "--repeats", "2", "--out", o]);
+    // Every requested method skipped (native diffsol has no hybrid driver; an explicit
+    // method on a DAE): nothing to run is bad input, not an empty study.
+    assert_bad(&["work-precision", "--model", "grinder", "--methods", "diffsol-native-nalgebra", "--out", o]);
+    assert_bad(&["work-precision", "--model", "rober-dae", "--methods", "dopri5", "--out", o]);
+    // A misspelt peer is refused with the names that exist, the native peers included.
+    let e = stderr(&run(&["work-precision", "--model", "hires", "--methods", "diffsol-native", "--out", o]));
+    assert!(e.contains("diffsol-native-nalgebra") && e.contains("rodas5p"), "{e}");
     assert!(!out.exists(), "bad input created the output directory");
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
