@@ -182,9 +182,13 @@ impl Measure {
     fn switch_error(&self, out: &Outcome) -> Option<f64> {
         match self {
             Measure::Trajectory { reference, .. } => {
-                let run = out.run.as_ref()?;
                 let times = |r: &ModelRun| r.switches.iter().map(|s| s.t).collect::<Vec<_>>();
-                Some(switch_time_error(&times(run), &times(reference), reference.t_end - reference.t0))
+                let t = match (&out.run, &out.switch_times) {
+                    (Some(run), _) => times(run),
+                    (None, Some(t)) => t.clone(),
+                    (None, None) => return None,
+                };
+                Some(switch_time_error(&t, &times(reference), reference.t_end - reference.t0))
             }
             _ => None,
         }
@@ -235,6 +239,9 @@ struct Outcome {
     wall_s: f64,
     atol: AtolOut,
     run: Option<ModelRun>,
+    /// Switch times of a native stick–slip run (which has no samples: its trajectory
+    /// error is not measured, its switch times are).
+    switch_times: Option<Vec<f64>>,
 }
 
 impl Outcome {
@@ -245,17 +252,33 @@ impl Outcome {
             wall_s: run.wall_s,
             atol: AtolOut::from(&run.options.atol),
             run: Some(run),
+            switch_times: None,
         }
     }
 
-    /// A native diffsol run. Its counts are diffsol's: accepted steps, error-test
-    /// failures as rejections, its right-hand-side calls, its Jacobians (each built
-    /// from `n` products `J v`, counted as one evaluation) and its LU set-ups.
-    fn of_native(inst: &ModelInstance, opts: &Options, name: &str, backend: DiffsolBackend) -> Result<Self, CliError> {
+    /// A native diffsol run (a stick–slip model: restarted at every switch, diffsol's
+    /// root finding on the guards). Its counts are diffsol's: accepted steps,
+    /// error-test failures as rejections, its right-hand-side calls, its Jacobians (each
+    /// built from `n` products `J v`, counted as one evaluation) and its LU set-ups.
+    fn of_native(
+        mut inst: ModelInstance,
+        opts: &Options,
+        name: &str,
+        backend: DiffsolBackend,
+    ) -> Result<Self, CliError> {
         let n = inst.y0.len();
         let atol = opts.atol_vector(n);
-        let r = native::solve_bdf(&*inst.problem, inst.t0, &inst.y0, inst.t_end, backend, opts.rtol, &atol)
-            .map_err(|e| CliError::Analysis(format!("{name} failed on {}: {e}", inst.name)))?;
+        let failed = |e: native::NativeError| CliError::Analysis(format!("{name} failed on {}: {e}", inst.name));
+        let (r, switch_times) = if inst.sliding_velocity.is_some() {
+            let (t0, t_end) = (inst.t0, inst.t_end);
+            let h = native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, opts.rtol, &atol)
+                .map_err(failed)?;
+            (h.run, Some(h.switch_times))
+        } else {
+            let r = native::solve_bdf(&*inst.problem, inst.t0, &inst.y0, inst.t_end, backend, opts.rtol, &atol)
+                .map_err(failed)?;
+            (r, None)
+        };
         let stats = Stats {
             steps: r.steps,
             rejected: r.error_test_failures,
@@ -266,7 +289,7 @@ impl Outcome {
             newton_iters: r.newton_iters,
             ..Stats::default()
         };
-        Ok(Self { final_state: r.y, stats, wall_s: r.wall_s, atol: AtolOut::from(&opts.atol), run: None })
+        Ok(Self { final_state: r.y, stats, wall_s: r.wall_s, atol: AtolOut::from(&opts.atol), run: None, switch_times })
     }
 }
 
@@ -570,15 +593,10 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     rtols.sort_by(|a, b| b.total_cmp(a));
     rtols.dedup();
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
-    // Native diffsol takes ODEs with an analytic Jacobian and no switches.
+    // Native diffsol takes ODEs with an analytic Jacobian (stick–slip ones through its
+    // root finding, restarted at every switch).
     let native_refusal = if !inst.problem.mass().is_identity() {
         Some(format!("{} has a mass matrix; native diffsol is driven here for ODEs only", inst.name))
-    } else if inst.sliding_velocity.is_some() {
-        Some(format!(
-            "{} switches between stick and slip; native diffsol has no hybrid driver here (the diffsol adapters, which \
-             restart diffsol at every switch, are its peers)",
-            inst.name
-        ))
     } else if !inst.problem.jacobian(
         inst.t0,
         &inst.y0,
@@ -679,7 +697,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         let opts = options_at(rtol, &inst)?;
         match config {
             Config::Method(m) => Ok(Outcome::of_run(runner::run(inst, m, opts, grid, false)?)),
-            Config::Native(m, b) => Outcome::of_native(&inst, &opts, m, b),
+            Config::Native(m, b) => Outcome::of_native(inst, &opts, m, b),
         }
     };
     let mut first_runs: Vec<(Config, f64, Outcome, usize)> = Vec::new();

@@ -207,8 +207,9 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
     assert_eq!(m["skipped"][0]["method"], "dopri5");
 
     // The grinder has no published reference: a tight rodas5p run is the reference.
-    // It switches between stick and slip, so the switch times are measured too, and
-    // native diffsol (no hybrid driver) is skipped with its reason.
+    // It switches between stick and slip, so the switch times are measured too, also
+    // for native diffsol (restarted at every switch; it has no samples, so no
+    // trajectory error).
     let out = dir.join("grinder");
     let o = run(&[
         "work-precision",
@@ -228,16 +229,18 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
     let reference = m["reference"].as_str().unwrap();
     assert!(reference.contains("rodas5p") && reference.contains("1e-12"), "{reference}");
     let rows = records(&out.join("work_precision.csv"));
-    assert_eq!(rows.len(), 2);
+    assert_eq!(rows.len(), 4, "2 methods x 2 tolerances");
     assert!(num(&rows[0], "error") > num(&rows[1], "error"), "{rows:?}");
-    assert_eq!(m["skipped"][0]["method"], "diffsol-native-nalgebra");
-    assert!(m["skipped"][0]["reason"].as_str().unwrap().contains("stick and slip"), "{}", m["skipped"]);
     // The switch times of a run at rtol 1e-8 are closer to the reference's than at
-    // 1e-5, and both have at least 3 digits on the run's time scale.
-    let (s5, s8) = (num(&rows[0], "switch_scd"), num(&rows[1], "switch_scd"));
-    assert!(s8 > s5 && s5 > 3.0, "switch digits {s5} (1e-5), {s8} (1e-8)");
+    // 1e-5, and both have at least 3 digits on the run's time scale, for both drivers.
+    for pair in rows.chunks(2) {
+        let (s5, s8) = (num(&pair[0], "switch_scd"), num(&pair[1], "switch_scd"));
+        assert!(s8 > s5 && s5 > 3.0, "{}: switch digits {s5} (1e-5), {s8} (1e-8)", pair[0]["method"]);
+    }
+    assert_eq!(rows[2]["method"], "diffsol-native-nalgebra");
+    assert!(num(&rows[2], "error").is_nan(), "native runs have no trajectory: {:?}", rows[2]);
     assert!(out.join("matched_switch_times.csv").is_file());
-    assert_eq!(m["matched_switch_times"].as_array().unwrap().len(), 4, "1 method x 4 targets");
+    assert_eq!(m["matched_switch_times"].as_array().unwrap().len(), 8, "2 methods x 4 targets");
 }
 
 #[test]
@@ -250,10 +253,9 @@ fn work_precision_bad_input() {
     assert_bad(&["work-precision", "--model", "hires", "--rtols", "0", "--out", o]);
     assert_bad(&["work-precision", "--model", "hires", "--rtols", "-1e-6", "--out", o]);
     assert_bad(&["work-precision", "--model", "hires", "--repeats", "2", "--out", o]);
-    // Every requested method skipped (native diffsol has no hybrid driver; an explicit
-    // method on a DAE): nothing to run is bad input, not an empty study.
-    assert_bad(&["work-precision", "--model", "grinder", "--methods", "diffsol-native-nalgebra", "--out", o]);
-    assert_bad(&["work-precision", "--model", "rober-dae", "--methods", "dopri5", "--out", o]);
+    // Every requested method skipped (native diffsol and an explicit method on a DAE):
+    // nothing to run is bad input, not an empty study.
+    assert_bad(&["work-precision", "--model", "rober-dae", "--methods", "diffsol-native-nalgebra,dopri5", "--out", o]);
     // A misspelt peer is refused with the names that exist, the native peers included.
     let e = stderr(&run(&["work-precision", "--model", "hires", "--methods", "diffsol-native", "--out", o]));
     assert!(e.contains("diffsol-native-nalgebra") && e.contains("rodas5p"), "{e}");

@@ -149,3 +149,35 @@ fn coulomb_belt_summary_matches_the_closed_form() {
         }
     }
 }
+
+/// diffsol driven natively (its BDF through its own closure API, its root finding on
+/// the belt's guards, a restart at every switch: `methods::diffsol::native`, the
+/// baseline of docs/performance.md) switches the Coulomb belt at the closed-form times
+/// too: the first slip at `fs / (k vdr)` and every stick and slip phase as long as
+/// `coulomb_cycle` says, on both of diffsol's backends.
+#[test]
+fn native_diffsol_hybrid_switches_at_the_closed_form_times() {
+    use stickslip_solvers::methods::diffsol::native::solve_bdf_hybrid;
+    use stickslip_solvers::options::DiffsolBackend;
+    let cycle = coulomb_cycle(M, K, VDR, FS, FK);
+    let first_stick = FS / K / VDR;
+    for backend in [DiffsolBackend::Nalgebra, DiffsolBackend::Faer] {
+        let mut belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: FS, fk: FK }).unwrap();
+        let rtol = 1e-10;
+        let r = solve_bdf_hybrid(&mut belt, 0.0, &[0.0, VDR], 4.0, backend, rtol, &[rtol * 1e-3; 2]).unwrap();
+        let sw = &r.switch_times;
+        assert!(sw.len() >= 10, "{backend:?}: {sw:?}");
+        assert!((sw[0] - first_stick).abs() <= 1e-8 * first_stick, "{backend:?}: first slip at {}", sw[0]);
+        // Phases alternate slip, stick, slip, ... from the first switch on.
+        for (k, pair) in sw.windows(2).enumerate() {
+            let expected = if k % 2 == 0 { cycle.slip } else { cycle.stick };
+            let rel = ((pair[1] - pair[0]) - expected).abs() / expected;
+            assert!(
+                rel < 1e-6,
+                "{backend:?}: phase {k} lasted {} vs closed form {expected} (rel {rel:e})",
+                pair[1] - pair[0]
+            );
+        }
+        assert!(r.run.steps > 0 && r.run.lu_setups > 0);
+    }
+}
