@@ -27,6 +27,24 @@ use crate::linalg::DenseMatrix;
 use crate::options::DiffsolBackend;
 use crate::problem::OdeProblem;
 
+/// diffsol's `OdeBuilder` for the problem behind `calls` (a [`Calls`]), before the
+/// optional root functions and `build`: written once for the runs with and without
+/// guards, whose builder types differ (a plain run adds no root function, as a diffsol
+/// user without events adds none).
+macro_rules! builder {
+    ($m:ty, $t0:expr, $rtol:expr, $atol:expr, $calls:expr, $y0:expr, $n:expr) => {
+        OdeBuilder::<$m>::new()
+            .t0($t0)
+            .rtol($rtol)
+            .atol($atol.iter().copied())
+            .rhs_implicit(
+                |x: &[f64], _: &[f64], t, y: &mut [f64]| $calls.rhs(t, x, y),
+                |x: &[f64], _: &[f64], t, v: &[f64], y: &mut [f64]| $calls.jac_vec(t, x, v, y),
+            )
+            .init(|_: &[f64], _: f64, y: &mut [f64]| y.copy_from_slice($y0), $n)
+    };
+}
+
 /// What a native run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NativeRun {
@@ -49,6 +67,22 @@ pub struct NativeRun {
     /// Wall time of building diffsol's problem and solver and integrating (s): what a
     /// user's call costs, the closures' set-up included.
     pub wall_s: f64,
+}
+
+impl NativeRun {
+    /// Adds the counters of `other` (a later piece of the same run) to these.
+    fn add_counts(&mut self, other: &NativeRun) {
+        for (a, b) in [
+            (&mut self.steps, other.steps),
+            (&mut self.error_test_failures, other.error_test_failures),
+            (&mut self.newton_iters, other.newton_iters),
+            (&mut self.lu_setups, other.lu_setups),
+            (&mut self.rhs_evals, other.rhs_evals),
+            (&mut self.jac_products, other.jac_products),
+        ] {
+            *a += b;
+        }
+    }
 }
 
 /// Why a native run cannot be made or did not finish.
@@ -80,13 +114,7 @@ pub fn solve_bdf<P: OdeProblem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeRun, NativeError> {
-    let n = y0.len();
-    if !problem.mass().is_identity() {
-        return Err(NativeError::NotAnOde);
-    }
-    if !problem.jacobian(t0, y0, &mut DenseMatrix::zeros(n, n)) {
-        return Err(NativeError::NoAnalyticJacobian);
-    }
+    check_ode(problem, t0, y0)?;
     match backend {
         DiffsolBackend::Nalgebra => solve::<Nalgebra, P>(problem, t0, y0, t_end, rtol, atol),
         DiffsolBackend::Faer => solve::<Faer, P>(problem, t0, y0, t_end, rtol, atol),
@@ -108,30 +136,9 @@ where
     let start = Instant::now();
     let n = y0.len();
     let err = |e: diffsol::error::DiffsolError| NativeError::Diffsol(e.to_string());
-    let jac = RefCell::new(DenseMatrix::zeros(n, n));
-    let (rhs_evals, jac_products) = (Cell::new(0), Cell::new(0));
-    let mut ode = OdeBuilder::<B::M>::new()
-        .t0(t0)
-        .rtol(rtol)
-        .atol(atol.iter().copied())
-        .rhs_implicit(
-            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
-                rhs_evals.set(rhs_evals.get() + 1);
-                problem.rhs(t, x, y);
-            },
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                jac_products.set(jac_products.get() + 1);
-                let mut j = jac.borrow_mut();
-                j.fill_zero();
-                problem.jacobian(t, x, &mut j);
-                j.mul_vec(v, y);
-            },
-        )
-        .init(|_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(y0), n)
-        .build()
-        .map_err(err)?;
-    ode.ode_options.max_number_timesteps = usize::MAX;
-    ode.ode_options.min_timestep = f64::MIN_POSITIVE;
+    let calls = Calls::new(problem, n);
+    let mut ode = builder!(B::M, t0, rtol, atol, calls, y0, n).build().map_err(err)?;
+    lift_limits(&mut ode);
     let mut solver = ode.bdf::<B::Lu>().map_err(err)?;
     let h0 = solver.state().h;
     solver.set_stop_time(t_end).map_err(err)?;
@@ -141,20 +148,79 @@ where
             OdeSolverStopReason::InternalTimestep | OdeSolverStopReason::RootFound(..) => {}
         }
     }
-    let st = solver.get_statistics().clone();
-    let y = B::slice(solver.state().y).to_vec();
-    let wall_s = start.elapsed().as_secs_f64();
-    Ok(NativeRun {
-        y,
-        h0,
-        steps: st.number_of_steps,
-        error_test_failures: st.number_of_error_test_failures,
-        newton_iters: st.number_of_nonlinear_solver_iterations,
-        lu_setups: st.number_of_linear_solver_setups,
-        rhs_evals: rhs_evals.get(),
-        jac_products: jac_products.get(),
-        wall_s,
-    })
+    let mut run = calls.run(solver.get_statistics(), B::slice(solver.state().y).to_vec(), h0);
+    run.wall_s = start.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// The driver's requirements: an ODE (identity mass) with an analytic Jacobian.
+fn check_ode<P: OdeProblem + ?Sized>(problem: &P, t0: f64, y0: &[f64]) -> Result<(), NativeError> {
+    let n = y0.len();
+    if !problem.mass().is_identity() {
+        return Err(NativeError::NotAnOde);
+    }
+    if !problem.jacobian(t0, y0, &mut DenseMatrix::zeros(n, n)) {
+        return Err(NativeError::NoAnalyticJacobian);
+    }
+    Ok(())
+}
+
+/// The problem's functions as the bodies of diffsol's closures, with the counters diffsol
+/// does not keep (right-hand-side calls, `J v` products), and the run's summary.
+struct Calls<'a, P: ?Sized> {
+    problem: &'a P,
+    jac: RefCell<DenseMatrix>,
+    rhs_evals: Cell<usize>,
+    jac_products: Cell<usize>,
+}
+
+impl<'a, P: OdeProblem + ?Sized> Calls<'a, P> {
+    fn new(problem: &'a P, n: usize) -> Self {
+        Self {
+            problem,
+            jac: RefCell::new(DenseMatrix::zeros(n, n)),
+            rhs_evals: Cell::new(0),
+            jac_products: Cell::new(0),
+        }
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], y: &mut [f64]) {
+        self.rhs_evals.set(self.rhs_evals.get() + 1);
+        self.problem.rhs(t, x, y);
+    }
+
+    /// `y = J(t, x) v` from the problem's analytic Jacobian.
+    fn jac_vec(&self, t: f64, x: &[f64], v: &[f64], y: &mut [f64]) {
+        self.jac_products.set(self.jac_products.get() + 1);
+        let mut j = self.jac.borrow_mut();
+        j.fill_zero();
+        self.problem.jacobian(t, x, &mut j);
+        j.mul_vec(v, y);
+    }
+
+    /// The summary of a finished diffsol solve: its statistics and our counters.
+    fn run(&self, st: &diffsol::ode_solver::OdeSolverStatistics, y: Vec<f64>, h0: f64) -> NativeRun {
+        NativeRun {
+            y,
+            h0,
+            steps: st.number_of_steps,
+            error_test_failures: st.number_of_error_test_failures,
+            newton_iters: st.number_of_nonlinear_solver_iterations,
+            lu_setups: st.number_of_linear_solver_setups,
+            rhs_evals: self.rhs_evals.get(),
+            jac_products: self.jac_products.get(),
+            wall_s: 0.0,
+        }
+    }
+}
+
+/// Lifts diffsol's two limits that the test-set problems run into (module documentation).
+fn lift_limits<M: diffsol::Matrix<T = f64>, Eqn>(ode: &mut diffsol::OdeSolverProblem<Eqn>)
+where
+    Eqn: diffsol::OdeEquations<T = f64, M = M>,
+{
+    ode.ode_options.max_number_timesteps = usize::MAX;
+    ode.ode_options.min_timestep = f64::MIN_POSITIVE;
 }
 
 /// What a native hybrid run did: the final state, the switch times, and the work summed
@@ -187,13 +253,7 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeHybridRun, NativeError> {
-    let n = y0.len();
-    if !sys.mass().is_identity() {
-        return Err(NativeError::NotAnOde);
-    }
-    if !sys.jacobian(t0, y0, &mut DenseMatrix::zeros(n, n)) {
-        return Err(NativeError::NoAnalyticJacobian);
-    }
+    check_ode(sys, t0, y0)?;
     let start = Instant::now();
     let mut y = y0.to_vec();
     sys.initialize(t0, &mut y).map_err(|e| NativeError::Diffsol(e.to_string()))?;
@@ -208,14 +268,7 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
         y.clone_from(&piece.y);
         match &mut total {
             None => total = Some(piece),
-            Some(acc) => {
-                acc.steps += piece.steps;
-                acc.error_test_failures += piece.error_test_failures;
-                acc.newton_iters += piece.newton_iters;
-                acc.lu_setups += piece.lu_setups;
-                acc.rhs_evals += piece.rhs_evals;
-                acc.jac_products += piece.jac_products;
-            }
+            Some(acc) => acc.add_counts(&piece),
         }
         let Some((t_root, fired)) = root else { break };
         t = t_root;
@@ -258,30 +311,12 @@ where
     let n = y0.len();
     let m = sys.event_count();
     let err = |e: diffsol::error::DiffsolError| NativeError::Diffsol(e.to_string());
-    let jac = RefCell::new(DenseMatrix::zeros(n, n));
-    let (rhs_evals, jac_products) = (Cell::new(0), Cell::new(0));
-    let mut ode = OdeBuilder::<B::M>::new()
-        .t0(t0)
-        .rtol(rtol)
-        .atol(atol.iter().copied())
-        .rhs_implicit(
-            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| {
-                rhs_evals.set(rhs_evals.get() + 1);
-                sys.rhs(t, x, y);
-            },
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                jac_products.set(jac_products.get() + 1);
-                let mut j = jac.borrow_mut();
-                j.fill_zero();
-                sys.jacobian(t, x, &mut j);
-                j.mul_vec(v, y);
-            },
-        )
-        .init(|_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(y0), n)
+    let calls = Calls::new(sys, n);
+    let mut ode = builder!(B::M, t0, rtol, atol, calls, y0, n)
         // A mode without guards gets one constant root function (diffsol needs at
         // least one, and a zero would count as a root at every step).
         .root(
-            |x: &[f64], _p: &[f64], t: f64, g: &mut [f64]| {
+            |x: &[f64], _: &[f64], t: f64, g: &mut [f64]| {
                 if m == 0 {
                     g[0] = 1.0;
                 } else {
@@ -292,8 +327,7 @@ where
         )
         .build()
         .map_err(err)?;
-    ode.ode_options.max_number_timesteps = usize::MAX;
-    ode.ode_options.min_timestep = f64::MIN_POSITIVE;
+    lift_limits(&mut ode);
     let mut solver = ode.bdf::<B::Lu>().map_err(err)?;
     let h0 = solver.state().h;
     solver.set_stop_time(t_end).map_err(err)?;
@@ -314,21 +348,10 @@ where
             }
         }
     };
-    let st = solver.get_statistics().clone();
     let (y, root) = match root {
         None => (B::slice(solver.state().y).to_vec(), None),
         Some((t_root, fired, y_root)) => (y_root, Some((t_root, fired))),
     };
-    let run = NativeRun {
-        y,
-        h0,
-        steps: st.number_of_steps,
-        error_test_failures: st.number_of_error_test_failures,
-        newton_iters: st.number_of_nonlinear_solver_iterations,
-        lu_setups: st.number_of_linear_solver_setups,
-        rhs_evals: rhs_evals.get(),
-        jac_products: jac_products.get(),
-        wall_s: 0.0,
-    };
+    let run = calls.run(solver.get_statistics(), y, h0);
     Ok((run, root))
 }
