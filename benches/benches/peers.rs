@@ -1,5 +1,7 @@
 //! diffsol as its users run it, beside the adapters and our own methods (issue 12): on
-//! HIRES, ROBER, OREGO and VDPOL at rtol 1e-4, 1e-6, 1e-8 with each model's default atol
+//! HIRES, ROBER, OREGO, VDPOL and the grinder in phase I (exact stick–slip; native diffsol
+//! restarted at every switch with the guards as its root functions) at rtol 1e-4, 1e-6,
+//! 1e-8 with each model's default atol
 //! (`ModelInstance::default_options`, the one per-model rule), time one full integration
 //! (model build excluded) of
 //! - `native-nalgebra`, `native-faer`: diffsol's BDF through its own `OdeBuilder` closure
@@ -8,7 +10,9 @@
 //! - `rodas5p`, `radau5`, `bdf`: our own methods.
 //!
 //! Before timing, each configuration is run once and its accuracy (scd against the
-//! published reference) and work are printed, so that speed is read at matched accuracy.
+//! published reference; on the grinder the digits of the switch times against rodas5p at
+//! rtol 1e-12, as in `work-precision`) and work are printed, so that speed is read at
+//! matched accuracy.
 //!
 //! `cargo bench -p stickslip-benches --bench peers -- 'hires/.*rtol=1e-6'` selects.
 
@@ -20,7 +24,7 @@ use stickslip_benches::{model, scd};
 use stickslip_models::run_model;
 use stickslip_solvers::options::DiffsolBackend;
 
-const PROBLEMS: &[&str] = &["hires", "rober", "orego", "vdpol"];
+const PROBLEMS: &[&str] = &["hires", "rober", "orego", "vdpol", "grinder"];
 const RTOLS: &[f64] = &[1e-4, 1e-6, 1e-8];
 const BACKENDS: &[DiffsolBackend] = &[DiffsolBackend::Nalgebra, DiffsolBackend::Faer];
 
@@ -41,19 +45,19 @@ impl Config {
         }
     }
 
-    /// Final state and a one-line work summary of a run on `name` at `rtol`.
-    fn run(self, name: &str, rtol: f64) -> Result<(Vec<f64>, String), String> {
-        let inst = model(name);
+    /// Final state, switch times and a one-line work summary of a run on `name` at `rtol`.
+    fn run(self, name: &str, rtol: f64) -> Result<(Vec<f64>, Vec<f64>, String), String> {
+        let mut inst = model(name);
         let mut opts = inst.default_options(rtol);
         match self {
             Self::Native(b) => {
                 let atol = opts.atol_vector(inst.y0.len());
-                let r = solve_bdf(&inst, b, rtol, &atol).map_err(|e| e.to_string())?;
+                let (r, switches) = solve_bdf(&mut inst, b, rtol, &atol).map_err(|e| e.to_string())?;
                 let work = format!(
                     "{} steps ({} error-test failures), {} rhs, {} J·v, {} LU setups",
                     r.steps, r.error_test_failures, r.rhs_evals, r.jac_products, r.lu_setups
                 );
-                Ok((r.y, work))
+                Ok((r.y, switches, work))
             }
             Self::Method(m, b) => {
                 opts.diffsol.backend = b;
@@ -63,7 +67,45 @@ impl Config {
                     "{} steps ({} rejected), {} rhs, {} jac, {} LU",
                     st.steps, st.rejected, st.rhs_evals, st.jac_evals, st.lu_decomps
                 );
-                Ok((r.final_state, work))
+                Ok((r.final_state, r.switches.iter().map(|s| s.t).collect(), work))
+            }
+        }
+    }
+}
+
+/// What a run's accuracy is measured against.
+enum Accuracy {
+    /// The published final state (test set).
+    Published(Vec<f64>),
+    /// The switch times of rodas5p at rtol 1e-12 over a run of length `span` (stick–slip).
+    Switches(Vec<f64>, f64),
+}
+
+impl Accuracy {
+    fn of(name: &str) -> Self {
+        let inst = model(name);
+        match inst.reference {
+            Some(r) => Self::Published(r.y),
+            None => {
+                let span = inst.t_end - inst.t0;
+                let opts = inst.default_options(1e-12);
+                let r = run_model(inst, "rodas5p", opts, &[], false).expect("the rodas5p reference run");
+                Self::Switches(r.switches.iter().map(|s| s.t).collect(), span)
+            }
+        }
+    }
+
+    /// `scd` of the final state, or the correct digits of the switch times
+    /// (`-log10(max |t - t_ref| / span)`, none if the number of switches differs).
+    fn describe(&self, y: &[f64], switches: &[f64]) -> String {
+        match self {
+            Self::Published(yref) => format!("scd {:.2}", scd(y, yref)),
+            Self::Switches(tref, _) if tref.len() != switches.len() => {
+                format!("{} switches against the reference's {}", switches.len(), tref.len())
+            }
+            Self::Switches(tref, span) => {
+                let e = switches.iter().zip(tref).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / span;
+                format!("switch-time digits {:.2}", -e.log10())
             }
         }
     }
@@ -78,15 +120,18 @@ fn configs() -> Vec<Config> {
 
 fn peers(c: &mut Criterion) {
     for &name in PROBLEMS {
-        let yref = model(name).reference.expect("test-set problems have published references").y;
+        let accuracy = Accuracy::of(name);
         let mut group = c.benchmark_group(name);
         group.sample_size(10).warm_up_time(Duration::from_millis(300)).measurement_time(Duration::from_secs(1));
         for config in configs() {
             for &rtol in RTOLS {
                 let label = config.label();
                 match config.run(name, rtol) {
-                    Ok((y, work)) => {
-                        eprintln!("{name:<6} {label:<22} rtol {rtol:.0e}: scd {:.2}, {work}", scd(&y, &yref));
+                    Ok((y, switches, work)) => {
+                        eprintln!(
+                            "{name:<7} {label:<22} rtol {rtol:.0e}: {}, {work}",
+                            accuracy.describe(&y, &switches)
+                        );
                     }
                     Err(e) => {
                         eprintln!("{name:<6} {label:<22} rtol {rtol:.0e}: failed ({e}), not timed");
@@ -100,7 +145,7 @@ fn peers(c: &mut Criterion) {
                             let atol = inst.default_options(rtol).atol_vector(inst.y0.len());
                             (inst, atol)
                         },
-                        |(inst, atol)| black_box(solve_bdf(&inst, backend, rtol, &atol)),
+                        |(mut inst, atol)| black_box(solve_bdf(&mut inst, backend, rtol, &atol)),
                         BatchSize::SmallInput,
                     ),
                     Config::Method(m, backend) => b.iter_batched(

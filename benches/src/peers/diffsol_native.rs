@@ -3,30 +3,31 @@
 //! it, on nalgebra or faer) from the model's `t0` and `y0` to its `t_end`.
 
 use stickslip_models::ModelInstance;
+use stickslip_solvers::methods::diffsol::native;
 pub use stickslip_solvers::methods::diffsol::native::{NativeError, NativeRun};
 use stickslip_solvers::options::DiffsolBackend;
 
 /// Solves `inst` (an ODE with an identity mass matrix and an analytic Jacobian: the
-/// test-set problems HIRES, ROBER, OREGO, VDPOL, POLLU) from its `t0` to its `t_end`
-/// with diffsol's BDF on `backend`, at `rtol` and the per-component `atol`.
+/// test-set problems HIRES, ROBER, OREGO, VDPOL, POLLU, and the stick–slip grinder and
+/// belt, restarted at every switch) from its `t0` to its `t_end` with diffsol's BDF on
+/// `backend`, at `rtol` and the per-component `atol`; returns the run and its switch
+/// times (none for a smooth model).
 ///
 /// # Errors
 /// As [`stickslip_solvers::methods::diffsol::native::solve_bdf`].
 pub fn solve_bdf(
-    inst: &ModelInstance,
+    inst: &mut ModelInstance,
     backend: DiffsolBackend,
     rtol: f64,
     atol: &[f64],
-) -> Result<NativeRun, NativeError> {
-    stickslip_solvers::methods::diffsol::native::solve_bdf(
-        &*inst.problem,
-        inst.t0,
-        &inst.y0,
-        inst.t_end,
-        backend,
-        rtol,
-        atol,
-    )
+) -> Result<(NativeRun, Vec<f64>), NativeError> {
+    let (t0, t_end) = (inst.t0, inst.t_end);
+    if inst.sliding_velocity.is_some() {
+        let h = native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, rtol, atol)?;
+        Ok((h.run, h.switch_times))
+    } else {
+        Ok((native::solve_bdf(&*inst.problem, t0, &inst.y0, t_end, backend, rtol, atol)?, Vec::new()))
+    }
 }
 
 #[cfg(test)]
@@ -46,7 +47,7 @@ mod tests {
             let rtol = 1e-6;
             let opts = inst.default_options(rtol);
             let atol = opts.atol_vector(inst.y0.len());
-            let native = solve_bdf(&inst, backend, rtol, &atol).unwrap();
+            let (native, _) = solve_bdf(&mut crate::model("hires"), backend, rtol, &atol).unwrap();
             let mut opts = opts.with_h0(native.h0);
             opts.diffsol.backend = backend;
             let inst = crate::model("hires");
