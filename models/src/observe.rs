@@ -44,6 +44,15 @@ impl RunObserver {
         Ok(Self { body, extrema, levels, marks: marks.to_vec(), energy: model.energy_account().is_some(), start: None })
     }
 
+    /// An observer that records nothing (no extrema, crossings, marks or energy): for
+    /// runs whose summary is not wanted, such as the timed repetitions of
+    /// `work-precision`, whose summary figures are output and not timed. The steps of a
+    /// run do not depend on its observer.
+    #[must_use]
+    pub fn silent() -> Self {
+        Self { body: None, extrema: None, levels: Vec::new(), marks: Vec::new(), energy: false, start: None }
+    }
+
     fn n_extrema(&self) -> usize {
         if self.extrema.is_some() {
             2

@@ -218,6 +218,23 @@ mod tests {
         assert!(run.stats.steps > 0 && run.switches.is_empty());
     }
 
+    /// A silent observer (the timed runs of `work-precision`) changes nothing of the
+    /// integration: the grinder in phase I takes the same steps and switches at the same
+    /// times as with the summary observer, and records no extrema and no energy.
+    #[test]
+    fn a_silent_observer_leaves_the_run_as_it_is() {
+        let inst = build_model("grinder", &[]).unwrap();
+        let opts = inst.default_options(1e-6);
+        let observed = run_model(inst, "rodas5p", opts.clone(), &[], false).unwrap();
+        let inst = build_model("grinder", &[]).unwrap();
+        let silent = run_model_observed(inst, "rodas5p", opts, &[], false, RunObserver::silent()).unwrap();
+        assert_eq!(silent.stats, observed.stats);
+        assert_eq!(silent.switches, observed.switches);
+        assert_eq!(silent.final_state, observed.final_state);
+        assert!(!observed.observed.maxima.t.is_empty() && observed.observed.energy.is_some());
+        assert!(silent.observed.maxima.t.is_empty() && silent.observed.energy.is_none());
+    }
+
     /// Bad input is refused before any step, as a setup error.
     #[test]
     fn setup_errors() {

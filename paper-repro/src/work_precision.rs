@@ -41,7 +41,8 @@ use crate::settings::{check_repeats, parse_settings, solver_options};
 use crate::staging::Staging;
 use serde::Serialize;
 use stickslip_models::accuracy::max_relative_error;
-use stickslip_models::{build_model, ModelInstance, ModelRun};
+use stickslip_models::observe::RunObserver;
+use stickslip_models::{build_model, run_model_observed, ModelInstance, ModelRun};
 use stickslip_solvers::methods::diffsol::native;
 use stickslip_solvers::options::DiffsolBackend;
 use stickslip_solvers::{registry, Options, Stats};
@@ -692,10 +693,17 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     // integration run (timed). The first run of each configuration samples the grid the
     // error measure needs; the timed ones sample nothing, so output is not timed (the
     // sampling is by interpolation and does not change the steps: checked below).
-    let once = |config: Config, rtol: f64, grid: Grid| -> Result<Outcome, CliError> {
+    // The timed runs also leave out the run's summary (extrema, energy integrals: output
+    // too, which native diffsol does not compute): `RunObserver::silent`.
+    let once = |config: Config, rtol: f64, grid: Grid, timed: bool| -> Result<Outcome, CliError> {
         let inst = build_model(model, &settings)?;
         let opts = options_at(rtol, &inst)?;
         match config {
+            Config::Method(m) if timed => {
+                let times = grid.times(inst.t0, inst.t_end)?;
+                let run = run_model_observed(inst, m, opts, &times, false, RunObserver::silent())?;
+                Ok(Outcome::of_run(run))
+            }
             Config::Method(m) => Ok(Outcome::of_run(runner::run(inst, m, opts, grid, false)?)),
             Config::Native(m, b) => Outcome::of_native(inst, &opts, m, b),
         }
@@ -704,7 +712,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let mut failures = Vec::new();
     for &config in &configs {
         for &rtol in &rtols {
-            match once(config, rtol, measure.grid()) {
+            match once(config, rtol, measure.grid(), false) {
                 Ok(first) => {
                     let k = ((MIN_MEASUREMENT / first.wall_s.max(1e-9)).ceil() as usize).clamp(1, 100_000);
                     first_runs.push((config, rtol, first, k));
@@ -726,7 +734,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         for ((config, rtol, first, k), times) in first_runs.iter().zip(per_run.iter_mut()) {
             let mut total = 0.0;
             for _ in 0..*k {
-                let o = once(*config, *rtol, Grid::Count(2))?;
+                let o = once(*config, *rtol, Grid::Count(2), true)?;
                 if o.stats != first.stats {
                     return Err(CliError::Analysis(format!(
                         "{} at rtol {}: a timed run did different work from the measured one ({:?} vs {:?})",
@@ -810,8 +818,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
         timing_rule: format!(
             "wall_s = median over {repeats} measurements of (time of k runs) / k, k chosen so that a measurement \
              takes > {MIN_MEASUREMENT} s; the measurements go in rounds over every configuration (interleaved); a \
-             run = building the solver and integrating, without output sampling (the model build is not timed; \
-             native diffsol: building diffsol's problem and solver and integrating)"
+             run = building the solver and integrating, without output sampling or the run summary (the model \
+             build is not timed; native diffsol: building diffsol's problem and solver and integrating)"
         ),
         methods: methods.clone(),
         rtols: rtols.clone(),
