@@ -21,6 +21,7 @@ use std::hint::black_box;
 use std::time::Duration;
 use stickslip_benches::peers::diffsol_native::solve_bdf;
 use stickslip_benches::{model, scd};
+use stickslip_models::accuracy::switch_time_error;
 use stickslip_models::run_model;
 use stickslip_solvers::options::DiffsolBackend;
 
@@ -104,8 +105,7 @@ impl Accuracy {
                 format!("{} switches against the reference's {}", switches.len(), tref.len())
             }
             Self::Switches(tref, span) => {
-                let e = switches.iter().zip(tref).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / span;
-                format!("switch-time digits {:.2}", -e.log10())
+                format!("switch-time digits {:.2}", -switch_time_error(switches, tref, *span).log10())
             }
         }
     }

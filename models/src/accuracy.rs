@@ -48,9 +48,32 @@ pub fn scd(y: &[f64], reference: &[f64]) -> f64 {
     -max_relative_error(y, reference).log10()
 }
 
+/// The error of a run's stick/slip switch times `t` against the reference's `r`, over a
+/// run of length `span`: `max_i |t_i - r_i| / span`, so that `-log10` of it counts the
+/// correct digits of the switch times on the run's time scale (`work-precision`'s
+/// `switch_scd`, the `peers` bench); infinite when the runs do not switch the same
+/// number of times (a missed or extra stick phase is no digit right), and 0 when
+/// neither switches.
+#[must_use]
+pub fn switch_time_error(t: &[f64], r: &[f64], span: f64) -> f64 {
+    if t.len() != r.len() {
+        return f64::INFINITY;
+    }
+    t.iter().zip(r).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / span
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The switch-time error: the largest shift of a switch over the run's length;
+    /// a different number of switches is infinitely wrong; no switches, no error.
+    #[test]
+    fn switch_time_error_over_the_span() {
+        assert!((switch_time_error(&[0.1, 0.2500], &[0.1, 0.2502], 2.0) - 1e-4).abs() < 1e-15);
+        assert_eq!(switch_time_error(&[0.1], &[0.1, 0.2], 2.0), f64::INFINITY);
+        assert_eq!(switch_time_error(&[], &[], 2.0), 0.0);
+    }
 
     #[test]
     fn relative_and_absolute_components() {

@@ -40,7 +40,7 @@ use crate::runner::{self, command_line, Grid};
 use crate::settings::{check_repeats, parse_settings, solver_options};
 use crate::staging::Staging;
 use serde::Serialize;
-use stickslip_models::accuracy::max_relative_error;
+use stickslip_models::accuracy::{max_relative_error, switch_time_error};
 use stickslip_models::observe::RunObserver;
 use stickslip_models::{build_model, run_model_observed, ModelInstance, ModelRun};
 use stickslip_solvers::methods::diffsol::native;
@@ -196,23 +196,11 @@ impl Measure {
     }
 }
 
-/// The error of a run's stick/slip switch times `t` against the reference's `r`, over a
-/// run of length `span`: `max_i |t_i - r_i| / span`, so that `-log10` of it counts the
-/// correct digits of the switch times on the run's time scale; infinite when the runs
-/// do not switch the same number of times (a missed or extra stick phase is no digit
-/// right), and 0 when neither switches.
-#[must_use]
-pub fn switch_time_error(t: &[f64], r: &[f64], span: f64) -> f64 {
-    if t.len() != r.len() {
-        return f64::INFINITY;
-    }
-    t.iter().zip(r).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / span
-}
-
 /// diffsol run natively through its own `OdeBuilder` closure API
 /// (`stickslip_solvers::methods::diffsol::native`), on each of its dense backends: the
-/// peers as diffsol's users run them, beside the adapters. Test-set ODEs only (identity
-/// mass, analytic Jacobian, no switches).
+/// peers as diffsol's users run them, beside the adapters. ODEs with an analytic
+/// Jacobian; stick–slip ones restarted at every switch, with the guards as diffsol's
+/// root functions.
 pub const NATIVE_PEERS: [(&str, DiffsolBackend); 2] =
     [("diffsol-native-nalgebra", DiffsolBackend::Nalgebra), ("diffsol-native-faer", DiffsolBackend::Faer)];
 
@@ -257,8 +245,8 @@ impl Outcome {
         }
     }
 
-    /// A native diffsol run (a stick–slip model: restarted at every switch, diffsol's
-    /// root finding on the guards). Its counts are diffsol's: accepted steps,
+    /// A native diffsol run (restarted at every switch of a stick–slip model, diffsol's
+    /// root finding on the guards; a smooth model is one plain run). Its counts are diffsol's: accepted steps,
     /// error-test failures as rejections, its right-hand-side calls, its Jacobians (each
     /// built from `n` products `J v`, counted as one evaluation) and its LU set-ups.
     fn of_native(
@@ -269,17 +257,10 @@ impl Outcome {
     ) -> Result<Self, CliError> {
         let n = inst.y0.len();
         let atol = opts.atol_vector(n);
-        let failed = |e: native::NativeError| CliError::Analysis(format!("{name} failed on {}: {e}", inst.name));
-        let (r, switch_times) = if inst.sliding_velocity.is_some() {
-            let (t0, t_end) = (inst.t0, inst.t_end);
-            let h = native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, opts.rtol, &atol)
-                .map_err(failed)?;
-            (h.run, Some(h.switch_times))
-        } else {
-            let r = native::solve_bdf(&*inst.problem, inst.t0, &inst.y0, inst.t_end, backend, opts.rtol, &atol)
-                .map_err(failed)?;
-            (r, None)
-        };
+        let (t0, t_end) = (inst.t0, inst.t_end);
+        let native::NativeHybridRun { run: r, switch_times } =
+            native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, opts.rtol, &atol)
+                .map_err(|e| CliError::Analysis(format!("{name} failed on {}: {e}", inst.name)))?;
         let stats = Stats {
             steps: r.steps,
             rejected: r.error_test_failures,
@@ -290,6 +271,7 @@ impl Outcome {
             newton_iters: r.newton_iters,
             ..Stats::default()
         };
+        let switch_times = Some(switch_times);
         Ok(Self { final_state: r.y, stats, wall_s: r.wall_s, atol: AtolOut::from(&opts.atol), run: None, switch_times })
     }
 }
@@ -596,17 +578,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     // Native diffsol takes ODEs with an analytic Jacobian (stick–slip ones through its
     // root finding, restarted at every switch).
-    let native_refusal = if !inst.problem.mass().is_identity() {
-        Some(format!("{} has a mass matrix; native diffsol is driven here for ODEs only", inst.name))
-    } else if !inst.problem.jacobian(
-        inst.t0,
-        &inst.y0,
-        &mut stickslip_solvers::DenseMatrix::zeros(inst.y0.len(), inst.y0.len()),
-    ) {
-        Some(format!("{} has no analytic Jacobian for the native driver's J v products", inst.name))
-    } else {
-        None
-    };
+    let native_refusal =
+        native::supports(&*inst.problem, inst.t0, &inst.y0).err().map(|e| format!("{}: {e}", inst.name));
     let mut skipped = Vec::new();
     let mut requested: Vec<Config> = Vec::new();
     if args.methods.is_empty() {
@@ -940,14 +913,5 @@ mod tests {
         assert_eq!(get("a", 6.0).speedup_vs_fastest_diffsol, Some(2.0));
         assert_eq!(get(BASELINE, 4.0).speedup_vs_fastest_diffsol, Some(0.25));
         assert_eq!(get("a", 8.0).fastest_diffsol, None, "a does not reach 8");
-    }
-
-    /// The switch-time error: the largest shift of a switch over the run's length;
-    /// a different number of switches is infinitely wrong; no switches, no error.
-    #[test]
-    fn switch_time_error_over_the_span() {
-        assert!((switch_time_error(&[0.1, 0.2500], &[0.1, 0.2502], 2.0) - 1e-4).abs() < 1e-15);
-        assert_eq!(switch_time_error(&[0.1], &[0.1, 0.2], 2.0), f64::INFINITY);
-        assert_eq!(switch_time_error(&[], &[], 2.0), 0.0);
     }
 }

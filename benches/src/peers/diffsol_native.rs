@@ -14,7 +14,7 @@ use stickslip_solvers::options::DiffsolBackend;
 /// times (none for a smooth model).
 ///
 /// # Errors
-/// As [`stickslip_solvers::methods::diffsol::native::solve_bdf`].
+/// As [`stickslip_solvers::methods::diffsol::native::solve_bdf_hybrid`].
 pub fn solve_bdf(
     inst: &mut ModelInstance,
     backend: DiffsolBackend,
@@ -22,12 +22,8 @@ pub fn solve_bdf(
     atol: &[f64],
 ) -> Result<(NativeRun, Vec<f64>), NativeError> {
     let (t0, t_end) = (inst.t0, inst.t_end);
-    if inst.sliding_velocity.is_some() {
-        let h = native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, rtol, atol)?;
-        Ok((h.run, h.switch_times))
-    } else {
-        Ok((native::solve_bdf(&*inst.problem, t0, &inst.y0, t_end, backend, rtol, atol)?, Vec::new()))
-    }
+    let h = native::solve_bdf_hybrid(&mut *inst.problem, t0, &inst.y0, t_end, backend, rtol, atol)?;
+    Ok((h.run, h.switch_times))
 }
 
 #[cfg(test)]

@@ -114,7 +114,7 @@ pub fn solve_bdf<P: OdeProblem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeRun, NativeError> {
-    check_ode(problem, t0, y0)?;
+    supports(problem, t0, y0)?;
     match backend {
         DiffsolBackend::Nalgebra => solve::<Nalgebra, P>(problem, t0, y0, t_end, rtol, atol),
         DiffsolBackend::Faer => solve::<Faer, P>(problem, t0, y0, t_end, rtol, atol),
@@ -153,8 +153,12 @@ where
     Ok(run)
 }
 
-/// The driver's requirements: an ODE (identity mass) with an analytic Jacobian.
-fn check_ode<P: OdeProblem + ?Sized>(problem: &P, t0: f64, y0: &[f64]) -> Result<(), NativeError> {
+/// Whether this driver takes `problem`: an ODE (identity mass) with an analytic
+/// Jacobian at `(t0, y0)`; the error says which requirement fails.
+///
+/// # Errors
+/// [`NativeError::NotAnOde`], [`NativeError::NoAnalyticJacobian`].
+pub fn supports<P: OdeProblem + ?Sized>(problem: &P, t0: f64, y0: &[f64]) -> Result<(), NativeError> {
     let n = y0.len();
     if !problem.mass().is_identity() {
         return Err(NativeError::NotAnOde);
@@ -233,7 +237,8 @@ pub struct NativeHybridRun {
     pub switch_times: Vec<f64>,
 }
 
-/// Solves the hybrid system `sys` from `(t0, y0)` to `t_end` as a diffsol user does it:
+/// Solves the hybrid system `sys` from `(t0, y0)` to `t_end` as a diffsol user does it
+/// (a smooth model, whose one mode has no guards, is exactly [`solve_bdf`]):
 /// in each mode, diffsol's BDF through its `OdeBuilder` closure API with the mode's
 /// guards as diffsol's root functions (`root`); at a root found in the guard's
 /// direction, the system's [`HybridSystem::transition`] picks the next mode and projects
@@ -253,7 +258,7 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeHybridRun, NativeError> {
-    check_ode(sys, t0, y0)?;
+    supports(sys, t0, y0)?;
     let start = Instant::now();
     let mut y = y0.to_vec();
     sys.initialize(t0, &mut y).map_err(|e| NativeError::Diffsol(e.to_string()))?;
@@ -294,7 +299,9 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
 
 /// One mode of [`solve_bdf_hybrid`]: integrates from `(t0, y0)` until `t_end` or a root
 /// of the mode's guards; returns the run (state at the stop) and, at a root, its time and
-/// the guards that crossed in their direction there.
+/// the guards that crossed in their direction there. A mode without guards (a smooth
+/// model's only one) can never be left, so it is the plain run of [`solve_bdf`], with
+/// no root function, to `t_end`.
 #[allow(clippy::type_complexity)]
 fn solve_mode<B: Backend, S: HybridSystem + ?Sized>(
     sys: &S,
@@ -308,23 +315,15 @@ where
     for<'b> &'b B::V: VectorRef<B::V>,
     for<'b> &'b B::M: MatrixRef<B::M>,
 {
-    let n = y0.len();
     let m = sys.event_count();
+    if m == 0 {
+        return Ok((solve::<B, S>(sys, t0, y0, t_end, rtol, atol)?, None));
+    }
+    let n = y0.len();
     let err = |e: diffsol::error::DiffsolError| NativeError::Diffsol(e.to_string());
     let calls = Calls::new(sys, n);
     let mut ode = builder!(B::M, t0, rtol, atol, calls, y0, n)
-        // A mode without guards gets one constant root function (diffsol needs at
-        // least one, and a zero would count as a root at every step).
-        .root(
-            |x: &[f64], _: &[f64], t: f64, g: &mut [f64]| {
-                if m == 0 {
-                    g[0] = 1.0;
-                } else {
-                    sys.eval_events(t, x, g);
-                }
-            },
-            m.max(1),
-        )
+        .root(|x: &[f64], _: &[f64], t: f64, g: &mut [f64]| sys.eval_events(t, x, g), m)
         .build()
         .map_err(err)?;
     lift_limits(&mut ode);
@@ -333,9 +332,9 @@ where
     solver.set_stop_time(t_end).map_err(err)?;
     let (mut g_lo, mut g_hi) = (vec![0.0; m], vec![0.0; m]);
     sys.eval_events(t0, y0, &mut g_lo);
-    let root = loop {
+    let (y, root) = loop {
         match solver.step().map_err(err)? {
-            OdeSolverStopReason::TstopReached => break None,
+            OdeSolverStopReason::TstopReached => break (B::slice(solver.state().y).to_vec(), None),
             OdeSolverStopReason::InternalTimestep => {
                 let st = solver.state();
                 sys.eval_events(st.t, B::slice(st.y), &mut g_lo);
@@ -344,13 +343,9 @@ where
                 let y_root = solver.interpolate(t_root).map_err(err)?;
                 sys.eval_events(t_root, B::slice(&y_root), &mut g_hi);
                 let fired: Vec<usize> = (0..m).filter(|&i| crosses(sys.direction(i), g_lo[i], g_hi[i])).collect();
-                break Some((t_root, fired, B::slice(&y_root).to_vec()));
+                break (B::slice(&y_root).to_vec(), Some((t_root, fired)));
             }
         }
-    };
-    let (y, root) = match root {
-        None => (B::slice(solver.state().y).to_vec(), None),
-        Some((t_root, fired, y_root)) => (y_root, Some((t_root, fired))),
     };
     let run = calls.run(solver.get_statistics(), y, h0);
     Ok((run, root))
