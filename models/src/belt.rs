@@ -1,14 +1,17 @@
 //! Block on a moving belt: `m x'' + c x' + k x = F(v_belt - x')`, the classic
 //! stick–slip oscillator with closed-form answers (derived in `docs/model.md`).
 //!
-//! A hybrid system with modes `slip+` (belt faster than block, friction pushes the
-//! block forward), `slip-` and `stick` (the block moves with the belt: `x' = vdr`
-//! exactly, `v = vdr` frozen). Stick holds while the holding force `c vdr + k x`
-//! stays within the static limit `fs`; slip ends when the relative velocity reaches
-//! zero, and the block sticks if the holding force is within the limit there.
+//! A hybrid system with the modes of one stick/slip contact
+//! ([`crate::contact::stick_slip`]), whose sliding velocity is the block's velocity
+//! relative to the belt, `w = v - vdr`: `slip-` (the belt is faster than the block,
+//! friction pulls the block forward), `slip+` and `stick` (the block moves with the
+//! belt: `x' = vdr` exactly, `v = vdr` frozen). Stick holds while the holding force
+//! `-(c vdr + k x)` stays within the static limit `fs`; slip ends when the relative
+//! velocity reaches zero, and the block sticks if the holding force is within the
+//! limit there.
 
 use crate::catalog::ModelInstance;
-use crate::contact::{ContactMode, Model, SlidingBody};
+use crate::contact::{ContactMode, FrictionLaw, Model, SlidingBody, StickSlip};
 use crate::energy::{EnergyAccount, Power};
 use crate::error::ModelError;
 use crate::params::{check_in, ParamSet, ParamSpec, Range};
@@ -16,44 +19,6 @@ use stickslip_solvers::DenseMatrix;
 use stickslip_solvers::{
     Direction, EventSet, HybridSystem, OdeProblem, Result as SolverResult, SolverError, Transition,
 };
-
-/// The friction law between belt and block.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum BeltFriction {
-    /// Static limit `fs`, constant kinetic force `fk <= fs`.
-    Coulomb {
-        /// Static limit (N).
-        fs: f64,
-        /// Kinetic force (N).
-        fk: f64,
-    },
-    /// `fs / (1 + delta |v_rel|)`, static limit `fs`.
-    Falling {
-        /// Static limit (N).
-        fs: f64,
-        /// Decay rate (s/m).
-        delta: f64,
-    },
-}
-
-impl BeltFriction {
-    fn static_limit(&self) -> f64 {
-        match *self {
-            BeltFriction::Coulomb { fs, .. } | BeltFriction::Falling { fs, .. } => fs,
-        }
-    }
-
-    /// Kinetic force magnitude at relative speed `s >= 0` and its derivative in `s`.
-    fn kinetic(&self, s: f64) -> (f64, f64) {
-        match *self {
-            BeltFriction::Coulomb { fk, .. } => (fk, 0.0),
-            BeltFriction::Falling { fs, delta } => {
-                let d = 1.0 + delta * s;
-                (fs / d, -fs * delta / (d * d))
-            }
-        }
-    }
-}
 
 /// The block-on-belt oscillator; state `(x, v)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,85 +31,60 @@ pub struct Belt {
     pub c: f64,
     /// Belt speed (m/s).
     pub vdr: f64,
-    /// Friction law.
-    pub friction: BeltFriction,
+    /// The contact between belt and block (its friction law).
+    pub contact: StickSlip,
     mode: ContactMode,
 }
 
 impl Belt {
-    /// A belt oscillator starting in slip+.
+    /// A belt oscillator starting in slip- (the block behind the belt).
     ///
     /// # Errors
     /// [`ModelError::InvalidValue`] for a value outside its range in [`specs`]
-    /// (the one place the ranges are written), or `fk > fs`.
-    pub fn new(m: f64, k: f64, c: f64, vdr: f64, friction: BeltFriction) -> Result<Self, ModelError> {
+    /// (the one place the ranges are written): the static limit as `fs`, a Coulomb
+    /// law's kinetic force as `fk`, a falling law's rate as `delta`; or a kinetic force
+    /// at rest above the static limit.
+    pub fn new(m: f64, k: f64, c: f64, vdr: f64, friction: FrictionLaw) -> Result<Self, ModelError> {
         let specs = specs();
         for (key, v) in [("m", m), ("k", k), ("c", c), ("vdr", vdr)] {
             check_in(&specs, key, v)?;
         }
+        let fs = friction.static_limit();
+        check_in(&specs, "fs", fs)?;
         match friction {
-            BeltFriction::Coulomb { fs, fk } => {
-                check_in(&specs, "fs", fs)?;
-                check_in(&specs, "fk", fk)?;
-                if fk > fs {
-                    return Err(ModelError::InvalidValue {
-                        key: "fk".into(),
-                        reason: format!("{fk}: kinetic friction must not exceed the static limit fs = {fs}"),
-                    });
-                }
-            }
-            BeltFriction::Falling { fs, delta } => {
-                check_in(&specs, "fs", fs)?;
-                check_in(&specs, "delta", delta)?;
-            }
+            FrictionLaw::Coulomb { .. } => check_in(&specs, "fk", friction.sliding(0.0))?,
+            FrictionLaw::Falling { a, b, .. } => check_in(&specs, "delta", a * b * 1e3)?,
+            _ => {}
         }
-        Ok(Self { m, k, c, vdr, friction, mode: ContactMode::SlipPlus })
+        let fk = friction.sliding(0.0);
+        if fk.is_nan() || fk > fs {
+            return Err(ModelError::InvalidValue {
+                key: "fk".into(),
+                reason: format!("{fk}: kinetic friction must not exceed the static limit fs = {fs}"),
+            });
+        }
+        Ok(Self { m, k, c, vdr, contact: StickSlip::new(friction), mode: ContactMode::SlipMinus })
     }
 
-    /// Force the friction must supply to keep the block on the belt at position `x`.
+    /// Every force on the block but friction while it moves with the belt, at
+    /// position `x`: the force the contact must hold in stick.
     #[must_use]
     pub fn holding_force(&self, x: f64) -> f64 {
-        self.c * self.vdr + self.k * x
+        -(self.c * self.vdr + self.k * x)
     }
 
-    /// Friction force on the block in the current mode at relative velocity `vr`,
-    /// and its derivative with respect to the block velocity.
-    fn friction_force(&self, vr: f64) -> (f64, f64) {
-        match self.mode {
-            ContactMode::SlipPlus => {
-                let (f, df) = self.friction.kinetic(vr.max(0.0));
-                (f, -df)
-            }
-            ContactMode::SlipMinus => {
-                let (f, df) = self.friction.kinetic((-vr).max(0.0));
-                (-f, -df)
-            }
-            _ => (0.0, 0.0),
-        }
-    }
-
-    /// The mode entered at relative velocity zero, from the holding force there.
-    fn mode_at_zero_speed(&self, x: f64) -> ContactMode {
-        let f = self.holding_force(x);
-        let fs = self.static_limit_force();
-        if f > fs {
-            ContactMode::SlipPlus
-        } else if f < -fs {
-            ContactMode::SlipMinus
-        } else {
-            ContactMode::Stick
-        }
-    }
-
-    fn static_limit_force(&self) -> f64 {
-        self.friction.static_limit()
+    /// The friction force resisting the block's sliding in the current mode at
+    /// relative velocity `w` (the contact's `F`; `m v' = -c v - k x - F`), and its
+    /// derivative in `v`.
+    fn friction_force(&self, x: f64, w: f64) -> (f64, f64) {
+        self.contact.force(self.mode, w, self.holding_force(x))
     }
 }
 
 /// The belt's account: stored `m v²/2 + k x²/2`; the belt drives the block through
-/// the friction force `f` (in stick the holding force), putting in `f vdr`; the
-/// damper dissipates `c v²` and the contact `f (vdr - v)` (zero while stuck), so
-/// that `dE/dt = f v - c v² = input - dissipated` in every mode.
+/// the friction force `-F` on it (in stick minus the holding force), putting in
+/// `-F vdr`; the damper dissipates `c v²` and the contact `F w` (zero while stuck),
+/// so that `dE/dt = -F v - c v² = input - dissipated` in every mode.
 impl EnergyAccount for Belt {
     fn stored(&self, _t: f64, y: &[f64]) -> f64 {
         0.5 * (self.m * y[1] * y[1] + self.k * y[0] * y[0])
@@ -152,11 +92,9 @@ impl EnergyAccount for Belt {
 
     fn power(&self, _t: f64, y: &[f64]) -> Power {
         let (x, v) = (y[0], y[1]);
-        let f = match self.mode {
-            ContactMode::Stick => self.holding_force(x),
-            _ => self.friction_force(self.vdr - v).0,
-        };
-        Power { input: f * self.vdr, dissipated: self.c * v * v + f * (self.vdr - v) }
+        let w = v - self.vdr;
+        let f = self.friction_force(x, w).0;
+        Power { input: -f * self.vdr, dissipated: self.c * v * v + f * w }
     }
 }
 
@@ -180,18 +118,18 @@ impl OdeProblem for Belt {
             return;
         }
         let (x, v) = (y[0], y[1]);
-        let (f, _) = self.friction_force(self.vdr - v);
+        let (f, _) = self.friction_force(x, v - self.vdr);
         dy[0] = v;
-        dy[1] = (f - self.c * v - self.k * x) / self.m;
+        dy[1] = (-self.c * v - self.k * x - f) / self.m;
     }
     fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
         if self.mode == ContactMode::Stick {
             return true;
         }
-        let (_, dfdv) = self.friction_force(self.vdr - y[1]);
+        let (_, dfdv) = self.friction_force(y[0], y[1] - self.vdr);
         jac[(0, 1)] = 1.0;
         jac[(1, 0)] = -self.k / self.m;
-        jac[(1, 1)] = (dfdv - self.c) / self.m;
+        jac[(1, 1)] = -(dfdv + self.c) / self.m;
         true
     }
     fn is_autonomous(&self) -> bool {
@@ -207,26 +145,11 @@ impl EventSet for Belt {
         }
     }
     fn eval_events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
-        match self.mode {
-            // Slip ends when the relative velocity vdr - v reaches zero.
-            ContactMode::SlipPlus => g[0] = self.vdr - y[1],
-            // The belt uses only slip+, slip- and stick.
-            ContactMode::SlipMinus | ContactMode::SlipMinusHeld | ContactMode::PlateauMinus => g[0] = y[1] - self.vdr,
-            ContactMode::SlipPlusHeld | ContactMode::PlateauPlus | ContactMode::Smooth => g[0] = self.vdr - y[1],
-            // Stick ends when the holding force reaches either static limit.
-            ContactMode::Stick => {
-                let f = self.holding_force(y[0]);
-                let fs = self.static_limit_force();
-                g[0] = f - fs;
-                g[1] = -f - fs;
-            }
-        }
+        let m = self.event_count();
+        g.copy_from_slice(&self.contact.guards(self.mode, y[1] - self.vdr, self.holding_force(y[0]))[..m]);
     }
-    fn direction(&self, _i: usize) -> Direction {
-        match self.mode {
-            ContactMode::Stick => Direction::Rising,
-            _ => Direction::Falling,
-        }
+    fn direction(&self, i: usize) -> Direction {
+        StickSlip::direction(self.mode, i)
     }
 }
 
@@ -241,18 +164,10 @@ impl HybridSystem for Belt {
         if !y.iter().all(|v| v.is_finite()) {
             return Err(SolverError::InvalidProblem("belt: initial state not finite".into()));
         }
-        let vr = self.vdr - y[1];
-        self.mode = if vr > 0.0 {
-            ContactMode::SlipPlus
-        } else if vr < 0.0 {
-            ContactMode::SlipMinus
-        } else {
-            let m = self.mode_at_zero_speed(y[0]);
-            if m == ContactMode::Stick {
-                y[1] = self.vdr;
-            }
-            m
-        };
+        self.mode = self.contact.initial_mode(y[1] - self.vdr, self.holding_force(y[0]));
+        if self.mode == ContactMode::Stick {
+            y[1] = self.vdr;
+        }
         Ok(())
     }
 
@@ -262,22 +177,13 @@ impl HybridSystem for Belt {
     }
 
     fn transition(&mut self, _t: f64, y: &mut [f64], fired: &[usize]) -> SolverResult<Transition<ContactMode>> {
-        let next = match self.mode {
-            ContactMode::Stick => {
-                if fired.contains(&0) {
-                    ContactMode::SlipPlus
-                } else {
-                    ContactMode::SlipMinus
-                }
-            }
-            _ => {
-                // Relative velocity zero: project onto it exactly, then decide.
-                y[1] = self.vdr;
-                self.mode_at_zero_speed(y[0])
-            }
-        };
-        self.mode = next;
-        Ok(Transition::Switch(next))
+        let k = fired.first().copied().unwrap_or(0);
+        if self.mode != ContactMode::Stick {
+            // Relative velocity zero: project onto it exactly, then decide.
+            y[1] = self.vdr;
+        }
+        self.mode = self.contact.after(self.mode, k, self.holding_force(y[0]));
+        Ok(Transition::Switch(self.mode))
     }
 }
 
@@ -346,8 +252,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
     let (m, k, c, fs) = (set.number("m")?, set.number("k")?, set.number("c")?, set.number("fs")?);
     // Both laws' keys are read (and so recorded), whichever law is chosen.
     let (fk, delta) = (set.number("fk")?, set.number("delta")?);
-    let law =
-        if friction == "coulomb" { BeltFriction::Coulomb { fs, fk } } else { BeltFriction::Falling { fs, delta } };
+    let law = if friction == "coulomb" { FrictionLaw::coulomb(fs, fk) } else { FrictionLaw::falling(fs, delta) };
     let vdr = set.number("vdr")?;
     let t_end = set.number("t_end")?;
     let belt = Belt::new(m, k, c, vdr, law)?;
@@ -374,9 +279,9 @@ mod tests {
     /// `EnergyAccount` impl), and the contact dissipates nothing while stuck.
     #[test]
     fn energy_balance_holds_in_every_mode() {
-        for friction in [BeltFriction::Coulomb { fs: 2.0, fk: 1.0 }, BeltFriction::Falling { fs: 2.0, delta: 3.0 }] {
+        for friction in [FrictionLaw::coulomb(2.0, 1.0), FrictionLaw::falling(2.0, 3.0)] {
             let mut belt = Belt::new(1.0, 100.0, 0.3, 0.05, friction).unwrap();
-            for (mode, v) in [(ContactMode::SlipPlus, 0.02), (ContactMode::SlipMinus, 0.09), (ContactMode::Stick, 0.05)]
+            for (mode, v) in [(ContactMode::SlipMinus, 0.02), (ContactMode::SlipPlus, 0.09), (ContactMode::Stick, 0.05)]
             {
                 belt.mode = mode;
                 let y = [0.013, v];

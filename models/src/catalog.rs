@@ -79,6 +79,7 @@ struct Entry {
 
 const MODELS: &[Entry] = &[
     Entry { name: "belt", summary: crate::belt::SUMMARY, specs: crate::belt::specs, build: crate::belt::build },
+    Entry { name: "bk-chain", summary: crate::chain::SUMMARY, specs: crate::chain::specs, build: crate::chain::build },
     Entry {
         name: "grinder",
         summary: crate::grinder::SUMMARY,

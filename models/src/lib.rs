@@ -29,6 +29,7 @@
 pub mod accuracy;
 pub mod belt;
 pub mod catalog;
+pub mod chain;
 pub mod contact;
 pub mod energy;
 pub mod error;

@@ -47,6 +47,41 @@ pub enum Command {
     OrbitMap(OrbitMapArgs),
     /// Merge the shards of an `orbit-map` into one map.
     Merge(MergeArgs),
+    /// Run the Burridge-Knopoff chain (`bk-chain`) and write its slip events, a
+    /// space-time plot of slip, the event-size distribution and a manifest.
+    Chain(ChainArgs),
+}
+
+/// `paper-repro chain`.
+#[derive(Debug, Args)]
+pub struct ChainArgs {
+    /// Number of blocks (1 to 1000 with the dense linear algebra).
+    #[arg(long, value_name = "N", default_value_t = 100, allow_hyphen_values = true, value_parser = integer)]
+    pub n: i64,
+    /// End time (dimensionless; default: the model's, 200).
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = number)]
+    pub t_end: Option<f64>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Chain parameter `key=value` (see `paper-repro list`); may be repeated.
+    #[arg(long = "set", value_name = "KEY=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
+    /// Method name (default: rodas5p).
+    #[arg(long, value_name = "NAME", value_parser = name)]
+    pub method: Option<String>,
+    /// Relative tolerance (1e-15 to 0.1).
+    #[arg(long, value_name = "R", default_value = DEFAULT_RTOL, allow_hyphen_values = true, value_parser = number)]
+    pub rtol: f64,
+    /// Absolute tolerance (>= 0; default: the model's rule).
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number)]
+    pub atol: Option<f64>,
+    /// Solver options.
+    #[command(flatten)]
+    pub solver: SolverArgs,
+    /// Leave the wall time out of manifest.json (null), for byte-reproducible output.
+    #[arg(long)]
+    pub no_timing: bool,
 }
 
 /// `paper-repro list`.

@@ -33,7 +33,6 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::time::Instant;
 use stickslip_models::grinder::cutting::{CuttingLaw, Ramp};
-use stickslip_models::grinder::friction::FrictionLaw;
 use stickslip_models::grinder::params::GrinderParams;
 use stickslip_models::motion::{self, Class, Classification, AMP_TOL, DECAY_RATIO, NEAR_REST};
 use stickslip_models::run::method_for;
@@ -57,7 +56,7 @@ pub const DEFAULT_METHOD: &str = "rodas5p";
 /// memory law of eq. 4 (the force is held while decelerating, which halves the
 /// in-phase part of the friction force in a small oscillation).
 fn net_damping(p: &GrinderParams, v0: f64, r: f64, friction_weight: f64) -> f64 {
-    let s = FrictionLaw::from_params(p).sliding_dv(v0);
+    let s = p.friction_law().sliding_dv(v0);
     let cut = CuttingLaw::new(&p.cutting).force_dv(v0);
     p.c1 + friction_weight * s + r * cut
 }

@@ -5,6 +5,7 @@
 //! output closed by its reader ends the command quietly with status 0.
 
 mod bifurcation;
+mod chain;
 mod cli;
 mod critical;
 mod exit;
@@ -46,6 +47,7 @@ fn main() -> ExitCode {
         cli::Command::Bifurcation(a) => bifurcation::run(a),
         cli::Command::OrbitMap(a) => orbit_map::run(a),
         cli::Command::Merge(a) => orbit_map::merge(a),
+        cli::Command::Chain(a) => chain::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

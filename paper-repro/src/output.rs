@@ -164,6 +164,9 @@ pub struct EventOut {
     pub from: String,
     /// Mode after.
     pub to: String,
+    /// The contact that switched (0 for a model of one contact; the block of the
+    /// `bk-chain`).
+    pub contact: usize,
 }
 
 /// Stick–slip summary over the last complete cycle, located on the dense output

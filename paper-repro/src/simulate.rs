@@ -68,6 +68,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
                 kind: ContactMode::switch_kind(sw.from, sw.to).to_string(),
                 from: sw.from.name().to_string(),
                 to: sw.to.name().to_string(),
+                contact: sw.contact,
             })
             .collect(),
         // Located on the dense output, whatever the samples.

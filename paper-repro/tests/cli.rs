@@ -878,3 +878,64 @@ fn orbit_map_shards_merge_to_the_unsharded_map() {
     assert_error(&["merge", "--out", &p("m3"), &s1, &other], 2);
     assert_error(&[&base[..], &["--shard", "3/2", "--out", &p("x")]].concat(), 2);
 }
+
+/// `chain` writes its events, plots and manifest; the events are consistent with
+/// the switches the manifest counts (every event has at least one block, starts
+/// before it ends, and the events are in time order). Bad sizes are refused before
+/// anything is written.
+#[test]
+fn chain_writes_events_plots_and_a_manifest() {
+    let dir = scratch("chain");
+    let o = run(&["chain", "--n", "8", "--t-end", "300", "--out", dir.to_str().unwrap(), "--no-timing"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["events.csv", "spacetime.png", "spacetime.svg", "sizes.png", "sizes.svg", "manifest.json"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let m: Value = serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!((m["model"].as_str(), m["parameters"]["n"].as_f64()), (Some("bk-chain"), Some(8.0)));
+    assert!(m["wall_s"].is_null());
+    let csv = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("event,start,end,blocks,first_block,last_block,moment"));
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|c| c.parse::<f64>().unwrap_or(f64::INFINITY)).collect()).collect();
+    assert_eq!(rows.len() as u64, m["events"].as_u64().unwrap());
+    assert!(rows.len() >= 5 && m["switches"].as_u64().unwrap() >= 2 * rows.len() as u64 - 1, "{m}");
+    for w in rows.windows(2) {
+        assert!(w[0][1] <= w[0][2] && w[0][2] <= w[1][1], "{w:?}");
+    }
+    assert!(rows.iter().all(|r| r[3] >= 1.0 && r[3] <= 8.0 && r[4] <= r[5]));
+    let _ = std::fs::remove_dir_all(&dir);
+    for bad in [
+        &["--n", "0"][..],
+        &["--n", "1001"],
+        &["--set", "sigma=1"],
+        &["--set", "seed=1.5"],
+        &["--t-end", "-1"],
+        &["--set", "contact=smooth"],
+    ] {
+        let out = scratch("chain-bad").join("out");
+        let mut args = vec!["chain", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(bad);
+        assert_error(&args, 2);
+        assert!(!out.exists(), "{bad:?}: nothing written");
+    }
+}
+
+/// `simulate --model bk-chain` reports which block each event belongs to and the
+/// chain's energy account, which closes (the work in equals the stored change plus
+/// the dissipated energy to 1e-8 of the work at rtol 1e-8).
+#[test]
+fn simulate_bk_chain_names_the_contact_of_every_event() {
+    let o =
+        run(&["simulate", "--model", "bk-chain", "--method", "rodas5p", "--rtol", "1e-8", "--json", "--set", "n=6"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let ev = v["events"].as_array().unwrap();
+    assert!(ev.len() >= 6);
+    let contacts: std::collections::BTreeSet<u64> = ev.iter().map(|e| e["contact"].as_u64().unwrap()).collect();
+    assert!(contacts.len() >= 3 && contacts.iter().all(|&c| c < 6), "{contacts:?}");
+    let e = &v["energy"];
+    let work = e["work_in"].as_f64().unwrap();
+    assert!(e["residual"].as_f64().unwrap().abs() <= 1e-8 * work.abs(), "{e}");
+}

@@ -38,6 +38,14 @@ pub trait EventSet {
         let _ = i;
         Direction::Both
     }
+    /// The contact event `i` belongs to (`HybridSystem::contact_count`): the Zeno
+    /// guard counts each contact's events apart, so that many contacts switching in
+    /// quick succession (an avalanche through a chain) is not mistaken for one
+    /// contact chattering.
+    fn event_contact(&self, i: usize) -> usize {
+        let _ = i;
+        0
+    }
 }
 
 /// Tuning of the event locator.
@@ -48,7 +56,7 @@ pub struct EventOptions {
     pub samples_per_step: usize,
     /// Iteration limit of the root refinement.
     pub max_iterations: usize,
-    /// Zeno guard: this many events ...
+    /// Zeno guard: this many events of one contact ...
     pub zeno_count: usize,
     /// ... within this relative time window (times `max(1, |t|)`) end the run.
     pub zeno_window: f64,
@@ -81,7 +89,8 @@ pub struct EventLocator {
     g_tmp: Vec<f64>,
     y_tmp: Vec<f64>,
     restart_t: f64,
-    recent: Vec<f64>,
+    /// Recent event times per contact (`(contact, times)`, few contacts switch often).
+    recent: Vec<(usize, Vec<f64>)>,
     evaluations: usize,
 }
 
@@ -173,7 +182,12 @@ impl EventLocator {
             }
             self.eval_at(stepper, events, tb, true)?;
             if let Some(root) = self.first_root(stepper, events, ta, tb)? {
-                self.note_event(root.t)?;
+                for k in 0..root.fired.len() {
+                    let contact = events.event_contact(root.fired[k]);
+                    if root.fired[..k].iter().all(|&i| events.event_contact(i) != contact) {
+                        self.note_event(contact, root.t)?;
+                    }
+                }
                 return Ok(Some(root));
             }
             // Values that were zero (no sign) take the sign seen now.
@@ -263,14 +277,22 @@ impl EventLocator {
         })
     }
 
-    fn note_event(&mut self, t: f64) -> Result<()> {
-        self.recent.push(t);
+    fn note_event(&mut self, contact: usize, t: f64) -> Result<()> {
+        let k = match self.recent.iter().position(|(c, _)| *c == contact) {
+            Some(k) => k,
+            None => {
+                self.recent.push((contact, Vec::new()));
+                self.recent.len() - 1
+            }
+        };
+        let recent = &mut self.recent[k].1;
+        recent.push(t);
         let n = self.opts.zeno_count;
-        if self.recent.len() > n {
-            self.recent.remove(0);
+        if recent.len() > n {
+            recent.remove(0);
         }
-        if self.recent.len() == n {
-            let window = self.recent[n - 1] - self.recent[0];
+        if recent.len() == n {
+            let window = recent[n - 1] - recent[0];
             if window <= self.opts.zeno_window * t.abs().max(1.0) {
                 return Err(SolverError::Zeno { t, count: n, window });
             }
@@ -336,5 +358,8 @@ impl<E: EventSet + ?Sized> EventSet for Box<E> {
     }
     fn direction(&self, i: usize) -> Direction {
         (**self).direction(i)
+    }
+    fn event_contact(&self, i: usize) -> usize {
+        (**self).event_contact(i)
     }
 }

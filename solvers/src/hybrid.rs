@@ -21,7 +21,9 @@ use crate::stepper::Stepper;
 /// What a guard crossing leads to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Transition<M> {
-    /// Continue in mode `to` from the projected state (may equal the old mode).
+    /// Continue in mode `to` from the projected state (may equal the old mode). For a
+    /// system of several contacts `to` is the new mode of contact 0; the driver reads
+    /// every contact's new mode from [`HybridSystem::contact_mode`].
     Switch(M),
     /// Nothing changes (a guard that only reports); integration goes on without restart.
     Continue,
@@ -31,11 +33,24 @@ pub enum Transition<M> {
 
 /// A problem with discrete modes; the guards of the current mode are its events.
 pub trait HybridSystem: OdeProblem + EventSet {
-    /// The discrete mode.
+    /// The discrete mode (of one contact).
     type Mode: Copy + PartialEq + std::fmt::Debug;
 
-    /// The current mode.
+    /// The current mode (of contact 0, for a system of several contacts).
     fn mode(&self) -> Self::Mode;
+
+    /// The number of contacts: parts of the system that switch independently, each
+    /// with a mode of its own (a chain of blocks, each sticking or slipping). The
+    /// discrete state is the vector of their modes; one for most systems.
+    fn contact_count(&self) -> usize {
+        1
+    }
+
+    /// The current mode of contact `k < contact_count()`.
+    fn contact_mode(&self, k: usize) -> Self::Mode {
+        debug_assert_eq!(k, 0, "a system of one contact");
+        self.mode()
+    }
 
     /// Chooses the mode consistent with the initial point and may project `y` onto it.
     ///
@@ -61,11 +76,15 @@ pub trait HybridSystem: OdeProblem + EventSet {
     }
 }
 
-/// One recorded mode switch.
+/// One recorded mode switch (of one contact: contacts that switch together at one
+/// event are recorded one after the other, with the same time).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModeSwitch<M> {
     /// Time of the switch.
     pub t: f64,
+    /// The contact that switched ([`HybridSystem::contact_mode`]; 0 for a system of
+    /// one contact).
+    pub contact: usize,
     /// Mode before.
     pub from: M,
     /// Mode after.
@@ -94,10 +113,11 @@ pub struct HybridRun<M> {
     pub samples: Trajectory,
     /// The mode in force at each sample.
     pub sample_modes: Vec<M>,
-    /// Every mode switch, in time order.
+    /// Every mode switch, in time order (a restart in the same modes is recorded as a
+    /// switch of the contact of the first guard that fired, with `from == to`).
     pub switches: Vec<ModeSwitch<M>>,
     /// The state just after each switch (projected onto the new mode), in the order
-    /// of `switches`.
+    /// of `switches` (repeated for contacts that switched at the same event).
     pub switch_states: Trajectory,
     /// Time reached (`t_end`, or earlier if a transition stopped the run).
     pub t_final: f64,
@@ -177,6 +197,7 @@ where
     };
     let mut next = sample_times.partition_point(|&t| t < t0);
     let mut buf = vec![0.0; n];
+    let mut modes_before = Vec::new();
     while stepper.t() < t_end {
         stepper.step()?;
         loop {
@@ -197,6 +218,12 @@ where
             }
             let Some(Root { t, fired, mut y }) = root else { break };
             let from = stepper.problem().mode();
+            let contacts = stepper.problem().contact_count();
+            let first_contact = fired.first().map_or(0, |&i| stepper.problem().event_contact(i));
+            if contacts > 1 {
+                modes_before.clear();
+                modes_before.extend((0..contacts).map(|k| stepper.problem().contact_mode(k)));
+            }
             match stepper.problem_mut().transition(t, &mut y, &fired)? {
                 Transition::Continue => continue,
                 Transition::Stop => {
@@ -205,8 +232,23 @@ where
                     return Ok((run, watch.into_log()));
                 }
                 Transition::Switch(to) => {
-                    run.switches.push(crate::hybrid::ModeSwitch { t, from, to });
-                    run.switch_states.push(t, &y);
+                    let before = run.switches.len();
+                    if contacts > 1 {
+                        for (k, &was) in modes_before.iter().enumerate() {
+                            let now = stepper.problem().contact_mode(k);
+                            if now != was {
+                                run.switches.push(ModeSwitch { t, contact: k, from: was, to: now });
+                            }
+                        }
+                    }
+                    if run.switches.len() == before {
+                        let from = if contacts > 1 { modes_before[first_contact] } else { from };
+                        let to = if contacts > 1 { stepper.problem().contact_mode(first_contact) } else { to };
+                        run.switches.push(ModeSwitch { t, contact: first_contact, from, to });
+                    }
+                    for _ in before..run.switches.len() {
+                        run.switch_states.push(t, &y);
+                    }
                     stepper.reinit(t, &y)?;
                     stepper.set_stop_time(Some(t_end));
                     locator.start(stepper.problem(), t, &y);
@@ -229,6 +271,12 @@ impl<H: HybridSystem + ?Sized> HybridSystem for Box<H> {
     type Mode = H::Mode;
     fn mode(&self) -> Self::Mode {
         (**self).mode()
+    }
+    fn contact_count(&self) -> usize {
+        (**self).contact_count()
+    }
+    fn contact_mode(&self, k: usize) -> Self::Mode {
+        (**self).contact_mode(k)
     }
     fn initialize(&mut self, t: f64, y: &mut [f64]) -> Result<()> {
         (**self).initialize(t, y)

@@ -385,6 +385,15 @@ impl<H: HybridSystem> EventSet for Variational<H> {
             _ => self.base.direction(i),
         }
     }
+
+    /// The section counts as a contact of its own for the Zeno guard.
+    fn event_contact(&self, i: usize) -> usize {
+        if i < self.base.event_count() {
+            self.base.event_contact(i)
+        } else {
+            usize::MAX
+        }
+    }
 }
 
 impl<H: HybridSystem> HybridSystem for Variational<H> {
@@ -392,6 +401,14 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
 
     fn mode(&self) -> H::Mode {
         self.base.mode()
+    }
+
+    fn contact_count(&self) -> usize {
+        self.base.contact_count()
+    }
+
+    fn contact_mode(&self, k: usize) -> H::Mode {
+        self.base.contact_mode(k)
     }
 
     fn initialize(&mut self, t: f64, ya: &mut [f64]) -> Result<()> {

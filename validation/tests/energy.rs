@@ -11,7 +11,8 @@
 //! energy turned over (`|work_in| + |dissipated|`) and to shrink by at least ten
 //! from rtol 1e-6 to 1e-9 (tolerance proportionality).
 
-use stickslip_models::belt::{Belt, BeltFriction};
+use stickslip_models::belt::Belt;
+use stickslip_models::contact::FrictionLaw;
 use stickslip_models::grinder::hybrid::GrinderHybrid;
 use stickslip_models::grinder::params::{Formulation, FrictionKind, GrinderParams, Phase};
 use stickslip_models::observe::{self, RunObserver};
@@ -100,8 +101,20 @@ fn grinder_phase_2_balance_closes() {
 /// falling friction, started at rest: slip and stick modes over about 15 cycles.
 #[test]
 fn belt_balance_closes() {
-    for friction in [BeltFriction::Coulomb { fs: 2.0, fk: 1.0 }, BeltFriction::Falling { fs: 2.0, delta: 3.0 }] {
+    for friction in [FrictionLaw::coulomb(2.0, 1.0), FrictionLaw::falling(2.0, 3.0)] {
         let belt = Belt::new(1.0, 100.0, 0.1, 0.05, friction).unwrap();
         check(&format!("belt {friction:?}"), &belt, &[0.0, 0.0], 10.0, 1e-3, 20);
     }
+}
+
+/// The Burridge–Knopoff chain (8 blocks, exact stick per block, Carlson–Langer
+/// defaults): every block sticks and slips many times, several of them together.
+#[test]
+fn chain_balance_closes() {
+    use stickslip_models::chain::{uniform, Chain, ChainParams};
+    let n = 8;
+    let p = ChainParams { n, l2: 100.0, nu: 0.01, alpha: 2.5, sigma: 0.01, exact: true, v_reg: 1e-4 };
+    let chain = Chain::new(p).unwrap();
+    let y0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { -0.01 * uniform(1, (i / 2) as u64) } else { 0.0 }).collect();
+    check("bk-chain n = 8", &chain, &y0, 300.0, 1e-3, 20);
 }

@@ -1,8 +1,8 @@
 //! Exact stick–slip switching on the block-on-belt oscillator, against the closed
 //! form of the undamped Coulomb case (derived in docs/model.md, "Block on a belt").
 
-use stickslip_models::belt::{coulomb_cycle, Belt, BeltFriction};
-use stickslip_models::contact::cycle_summary;
+use stickslip_models::belt::{coulomb_cycle, Belt};
+use stickslip_models::contact::{cycle_summary, FrictionLaw};
 use stickslip_models::observe::{self, RunObserver};
 use stickslip_models::ContactMode as BeltMode;
 use stickslip_solvers::{registry, run_hybrid, HybridOptions, ModeSwitch, Options};
@@ -19,7 +19,7 @@ fn run(
     t_end: f64,
     samples: &[f64],
 ) -> (Vec<ModeSwitch<BeltMode>>, stickslip_solvers::HybridRun<BeltMode>) {
-    let belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: FS, fk: FK }).unwrap();
+    let belt = Belt::new(M, K, 0.0, VDR, FrictionLaw::coulomb(FS, FK)).unwrap();
     // Start stuck at rest relative to the belt, at the spring's rest position.
     let mut s = registry::build(method, belt, 0.0, &[0.0, VDR], Options::new(rtol, rtol * 1e-3)).unwrap();
     let out = run_hybrid(&mut s, t_end, samples, &HybridOptions::default()).unwrap();
@@ -37,16 +37,17 @@ fn coulomb_belt_event_times_match_the_closed_form() {
         let (sw, _) = run(method, 1e-10, 4.0, &[]);
         assert!(sw.len() >= 10, "{method}: {sw:?}");
         assert_eq!(sw[0].from, BeltMode::Stick);
-        assert_eq!(sw[0].to, BeltMode::SlipPlus);
+        // The block falls behind the belt: sliding backwards relative to it (slip-).
+        assert_eq!(sw[0].to, BeltMode::SlipMinus);
         assert!((sw[0].t - first_stick).abs() <= 1e-12 * first_stick, "{method}: first slip at {}", sw[0].t);
         for pair in sw.windows(2) {
             let (a, b) = (pair[0], pair[1]);
-            let expected = if a.to == BeltMode::SlipPlus { cycle.slip } else { cycle.stick };
+            let expected = if a.to == BeltMode::SlipMinus { cycle.slip } else { cycle.stick };
             assert_eq!(a.to, b.from);
             let rel = ((b.t - a.t) - expected).abs() / expected;
             assert!(rel < 1e-8, "{method}: {:?} lasted {} vs closed form {expected} (rel {rel:e})", a.to, b.t - a.t);
         }
-        assert!(sw.iter().all(|s| s.to != BeltMode::SlipMinus), "Coulomb belt never reverses");
+        assert!(sw.iter().all(|s| s.to != BeltMode::SlipPlus), "Coulomb belt never overtakes the belt");
     }
 }
 
@@ -77,10 +78,10 @@ fn stick_velocity_is_exactly_the_belt_speed_and_amplitude_matches() {
 
 #[test]
 fn inconsistent_friction_and_non_finite_belt_speed_are_refused() {
-    assert!(Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: 1.0, fk: 2.0 }).is_err());
-    assert!(Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: -1.0, fk: 0.0 }).is_err());
-    assert!(Belt::new(M, K, 0.0, f64::NAN, BeltFriction::Coulomb { fs: 2.0, fk: 1.0 }).is_err());
-    assert!(Belt::new(M, -K, 0.0, VDR, BeltFriction::Coulomb { fs: 2.0, fk: 1.0 }).is_err());
+    assert!(Belt::new(M, K, 0.0, VDR, FrictionLaw::coulomb(1.0, 2.0)).is_err());
+    assert!(Belt::new(M, K, 0.0, VDR, FrictionLaw::coulomb(-1.0, 0.0)).is_err());
+    assert!(Belt::new(M, K, 0.0, f64::NAN, FrictionLaw::coulomb(2.0, 1.0)).is_err());
+    assert!(Belt::new(M, -K, 0.0, VDR, FrictionLaw::coulomb(2.0, 1.0)).is_err());
 }
 
 /// Falling-friction belt (`fs / (1 + delta |v_rel|)`, no closed form): the period
@@ -91,7 +92,7 @@ fn inconsistent_friction_and_non_finite_belt_speed_are_refused() {
 #[test]
 fn falling_belt_period_and_stick_time_converge() {
     let measure = |method: &str, rtol: f64| {
-        let belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Falling { fs: FS, delta: 3.0 }).unwrap();
+        let belt = Belt::new(M, K, 0.0, VDR, FrictionLaw::falling(FS, 3.0)).unwrap();
         let mut s = registry::build(method, belt, 0.0, &[0.0, VDR], Options::new(rtol, rtol * 1e-3)).unwrap();
         let sw = run_hybrid(&mut s, 3.0, &[], &HybridOptions::default()).unwrap().switches;
         let slips: Vec<usize> = (0..sw.len()).filter(|&i| sw[i].from == BeltMode::Stick).collect();
@@ -130,7 +131,7 @@ fn coulomb_belt_summary_matches_the_closed_form() {
     let cycle = coulomb_cycle(M, K, VDR, FS, FK);
     let v_min = -cycle.amplitude * (K / M).sqrt();
     for method in ["rodas5p", "dopri5"] {
-        let belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: FS, fk: FK }).unwrap();
+        let belt = Belt::new(M, K, 0.0, VDR, FrictionLaw::coulomb(FS, FK)).unwrap();
         let observer = RunObserver::new(&belt, &[], &[]).unwrap();
         let mut s = registry::build(method, belt, 0.0, &[0.0, VDR], Options::new(1e-10, 1e-13)).unwrap();
         let (_, obs) = observe::run(&mut s, 4.0, &[], &HybridOptions::default(), observer).unwrap();
@@ -162,7 +163,7 @@ fn native_diffsol_hybrid_switches_at_the_closed_form_times() {
     let cycle = coulomb_cycle(M, K, VDR, FS, FK);
     let first_stick = FS / K / VDR;
     for backend in [DiffsolBackend::Nalgebra, DiffsolBackend::Faer] {
-        let mut belt = Belt::new(M, K, 0.0, VDR, BeltFriction::Coulomb { fs: FS, fk: FK }).unwrap();
+        let mut belt = Belt::new(M, K, 0.0, VDR, FrictionLaw::coulomb(FS, FK)).unwrap();
         let rtol = 1e-10;
         let r = solve_bdf_hybrid(&mut belt, 0.0, &[0.0, VDR], 4.0, backend, rtol, &[rtol * 1e-3; 2]).unwrap();
         let sw = &r.switch_times;

@@ -42,10 +42,11 @@
 //! on the plateau, whose `v1` column is dropped where the Jacobian is evaluated on
 //! its flat part).
 
+pub use crate::contact::stick_slip::mode_sign;
+use crate::contact::stick_slip::{oriented, StickSlip};
 use crate::contact::{ContactMode, Model, SlidingBody};
 use crate::energy::{EnergyAccount, Power};
 use crate::error::ModelError;
-use crate::grinder::friction::FrictionLaw;
 use crate::grinder::params::{ContactKind, FrictionKind, GrinderParams, Phase};
 use crate::grinder::phase1::{Phase1, PowerBalance, Table, TableFriction};
 use crate::grinder::phase2::Phase2;
@@ -134,16 +135,6 @@ pub enum Guard {
 
 const MAX_GUARDS: usize = 3;
 
-/// The sign of the sliding direction of `mode` (`0.0` for stick and smooth).
-#[must_use]
-pub fn mode_sign(mode: ContactMode) -> f64 {
-    match mode {
-        ContactMode::SlipPlus | ContactMode::SlipPlusHeld | ContactMode::PlateauPlus => 1.0,
-        ContactMode::SlipMinus | ContactMode::SlipMinusHeld | ContactMode::PlateauMinus => -1.0,
-        ContactMode::Stick | ContactMode::Smooth => 0.0,
-    }
-}
-
 fn curve_mode(s: f64) -> ContactMode {
     if s > 0.0 {
         ContactMode::SlipPlus
@@ -168,15 +159,6 @@ fn plateau_mode(s: f64) -> ContactMode {
     }
 }
 
-/// `dir` for a `+` mode, mirrored for a `-` mode.
-fn oriented(dir: Direction, s: f64) -> Direction {
-    match (dir, s < 0.0) {
-        (Direction::Rising, true) => Direction::Falling,
-        (Direction::Falling, true) => Direction::Rising,
-        (d, _) => d,
-    }
-}
-
 /// The grinder (phase I or II, any formulation and friction law) as a
 /// [`HybridSystem`] with [`ContactMode`] modes: exact stick/slip, and for the paper's
 /// law the held and plateau modes of eq. 4 (`contact=exact`), or the smooth
@@ -184,7 +166,7 @@ fn oriented(dir: Direction, s: f64) -> Direction {
 #[derive(Debug, Clone, PartialEq)]
 pub struct GrinderHybrid {
     body: Body,
-    law: FrictionLaw,
+    contact: StickSlip,
     memory: bool,
     exact: bool,
     mode: ContactMode,
@@ -213,7 +195,7 @@ impl GrinderHybrid {
         };
         let exact = p.contact == ContactKind::Exact;
         let mut me = Self {
-            law: body.table().law,
+            contact: StickSlip::new(body.table().law),
             body,
             memory: p.friction == FrictionKind::Paper,
             exact,
@@ -238,8 +220,8 @@ impl GrinderHybrid {
 
     /// The slideway friction law.
     #[must_use]
-    pub fn law(&self) -> FrictionLaw {
-        self.law
+    pub fn law(&self) -> crate::contact::FrictionLaw {
+        self.contact.law
     }
 
     /// Whether the law has memory (the paper's eq. 4: held and plateau modes).
@@ -281,7 +263,7 @@ impl GrinderHybrid {
     /// Static friction limit `Fs` \[N\].
     #[must_use]
     pub fn static_limit(&self) -> f64 {
-        self.law.static_limit()
+        self.contact.static_limit()
     }
 
     /// The force the contact must hold while stuck (every force on the table but
@@ -294,14 +276,7 @@ impl GrinderHybrid {
     /// Slideway friction force on the table \[N\] in `mode` with held force `held`.
     #[must_use]
     pub fn friction_force_in(&self, mode: ContactMode, held: f64, t: f64, y: &[f64]) -> f64 {
-        let s = mode_sign(mode);
-        match mode {
-            ContactMode::Smooth => self.law.smooth(y[1], self.body.table().v_reg).0,
-            ContactMode::Stick => self.holding_force(t, y),
-            ContactMode::PlateauPlus | ContactMode::PlateauMinus => s * (s * self.holding_force(t, y)).max(held),
-            ContactMode::SlipPlus | ContactMode::SlipMinus => s * self.law.branch(s * y[1]).0,
-            ContactMode::SlipPlusHeld | ContactMode::SlipMinusHeld => s * held,
-        }
+        self.body.table().friction_force_for(table_friction(mode, held), t, y).0
     }
 
     /// Stored energy \[J\]: kinetic energy of every mass plus the energy of every
@@ -338,16 +313,7 @@ impl GrinderHybrid {
     /// Table friction and guards for the current mode.
     fn apply_mode(&mut self) {
         let s = mode_sign(self.mode);
-        let friction = match self.mode {
-            ContactMode::Smooth => TableFriction::Smooth,
-            ContactMode::Stick => TableFriction::Stuck,
-            ContactMode::SlipPlus | ContactMode::SlipMinus => TableFriction::Slip(s),
-            ContactMode::SlipPlusHeld | ContactMode::SlipMinusHeld => TableFriction::Fixed(s * self.held),
-            ContactMode::PlateauPlus | ContactMode::PlateauMinus => {
-                TableFriction::Plateau { sign: s, floor: self.held }
-            }
-        };
-        self.body.table_mut().friction = friction;
+        self.body.table_mut().friction = table_friction(self.mode, self.held);
         let mut n = 0;
         let mut push = |g: Guard, d: Direction| {
             self.guards[n] = (g, d);
@@ -357,11 +323,11 @@ impl GrinderHybrid {
         match self.mode {
             ContactMode::Smooth => {}
             ContactMode::Stick => {
-                push(Guard::BreakawayPlus, Rising);
-                push(Guard::BreakawayMinus, Falling);
+                push(Guard::BreakawayPlus, StickSlip::direction(ContactMode::Stick, 0));
+                push(Guard::BreakawayMinus, StickSlip::direction(ContactMode::Stick, 1));
             }
             ContactMode::SlipPlus | ContactMode::SlipMinus => {
-                push(Guard::VelocityZero, oriented(Falling, s));
+                push(Guard::VelocityZero, StickSlip::direction(self.mode, 0));
                 if self.memory {
                     push(Guard::VelocityMax, oriented(Falling, s));
                 }
@@ -385,29 +351,21 @@ impl GrinderHybrid {
         let s = mode_sign(self.mode);
         match g {
             Guard::VelocityZero => y[1],
-            Guard::VelocityMax | Guard::PlateauToCurve => self.holding_force(t, y) - s * self.law.branch(s * y[1]).0,
+            Guard::VelocityMax | Guard::PlateauToCurve => self.holding_force(t, y) - self.contact.slip_force(s, y[1]).0,
             Guard::HeldToPlateau => self.holding_force(t, y) - s * self.held,
-            Guard::BreakawayPlus => self.holding_force(t, y) - self.static_limit(),
-            Guard::BreakawayMinus => self.holding_force(t, y) + self.static_limit(),
+            Guard::BreakawayPlus => self.contact.guards(ContactMode::Stick, 0.0, self.holding_force(t, y))[0],
+            Guard::BreakawayMinus => self.contact.guards(ContactMode::Stick, 0.0, self.holding_force(t, y))[1],
             Guard::CuttingStarts => t - self.t1.unwrap_or(f64::NEG_INFINITY),
         }
     }
 
     /// The mode at rest (`v1 = 0`) from the holding force.
     fn at_rest(&self, t: f64, y: &[f64]) -> ContactMode {
-        let h = self.holding_force(t, y);
-        let fs = self.static_limit();
-        if h > fs {
-            ContactMode::SlipPlus
-        } else if h < -fs {
-            ContactMode::SlipMinus
-        } else {
-            ContactMode::Stick
-        }
+        self.contact.at_rest(self.holding_force(t, y))
     }
 
     fn set_held(&mut self, t: f64, v1: f64) {
-        self.held = self.law.branch(v1.abs()).0;
+        self.held = self.contact.law.branch(v1.abs()).0;
         self.held_log.push((t, self.held));
     }
 
@@ -429,6 +387,18 @@ impl GrinderHybrid {
             Guard::BreakawayMinus => ContactMode::SlipMinus,
             Guard::CuttingStarts => self.mode,
         }
+    }
+}
+
+/// How the table's friction force is obtained in `mode` with held force `held`.
+fn table_friction(mode: ContactMode, held: f64) -> TableFriction {
+    let s = mode_sign(mode);
+    match mode {
+        ContactMode::Smooth => TableFriction::Smooth,
+        ContactMode::Stick => TableFriction::Stuck,
+        ContactMode::SlipPlus | ContactMode::SlipMinus => TableFriction::Slip(s),
+        ContactMode::SlipPlusHeld | ContactMode::SlipMinusHeld => TableFriction::Fixed(s * held),
+        ContactMode::PlateauPlus | ContactMode::PlateauMinus => TableFriction::Plateau { sign: s, floor: held },
     }
 }
 
@@ -555,7 +525,7 @@ impl HybridSystem for GrinderHybrid {
             self.at_rest(t, y)
         } else {
             let s = y[1].signum();
-            let accel = self.holding_force(t, y) - s * self.law.branch(s * y[1]).0;
+            let accel = self.holding_force(t, y) - self.contact.slip_force(s, y[1]).0;
             if self.memory && s * accel < 0.0 {
                 // Decelerating at the start: treat the start as the last velocity maximum.
                 self.set_held(t, y[1]);

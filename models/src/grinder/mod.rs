@@ -5,9 +5,8 @@
 //!
 //! - [`params`]: every constant of the paper in SI units, the modelling choices,
 //!   validation;
-//! - [`friction`]: the slideway friction laws (paper, falling, Coulomb, Stribeck)
-//!   with their derivatives and static limits, and the smooth regularisation used
-//!   until the hybrid stick/slip driver takes over;
+//! - the slideway's friction laws (paper, falling, Coulomb, Stribeck) are values of
+//!   [`crate::contact::friction`], chosen by [`GrinderParams::friction_law`];
 //! - [`cutting`]: the cutting force of eq. 3 (regularised near zero speed, odd),
 //!   its inverse, and the ramp of eq. 5;
 //! - [`phase1`]: eq. 1, the idle table, state `(x1, v1, x2, v2)`;
@@ -20,7 +19,6 @@
 //! the keys). The derivation, units, errata and assumptions are in `docs/model.md`.
 
 pub mod cutting;
-pub mod friction;
 pub mod hybrid;
 pub mod params;
 pub mod phase1;

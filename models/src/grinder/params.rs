@@ -4,6 +4,7 @@
 //! cutting law, eq. 3, are in the paper's mm-based units because that law is
 //! dimensionally inhomogeneous). See `docs/model.md` for the derivation.
 
+use crate::contact::friction::FrictionLaw;
 use crate::error::ModelError;
 use crate::grinder::cutting::CuttingLaw;
 use crate::params::check_in;
@@ -368,6 +369,19 @@ fn bad(key: &str, value: f64, reason: &str) -> ModelError {
 }
 
 impl GrinderParams {
+    /// The slideway's friction law selected by `friction`, with its constants.
+    #[must_use]
+    pub fn friction_law(&self) -> FrictionLaw {
+        match self.friction {
+            FrictionKind::Paper => FrictionLaw::Paper { f0: self.f0, a: self.fric_a, b: self.fric_b },
+            FrictionKind::Falling => FrictionLaw::Falling { f0: self.f0, a: self.fric_a, b: self.fric_b },
+            FrictionKind::Coulomb => FrictionLaw::Coulomb { mu_s: self.mu_s, mu_k: self.mu_k, fn_: self.fn_ },
+            FrictionKind::Stribeck => {
+                FrictionLaw::Stribeck { fc: self.fc, fs: self.fs, vs: self.vs, sigma2: self.sigma2 }
+            }
+        }
+    }
+
     /// Checks every value against its range in [`crate::grinder::specs`] (the one
     /// place the ranges are written), then the relations between values:
     /// `mu_k <= mu_s`, `Fc <= Fs`, and the cutting law of eq. 3, a product of eight

@@ -20,8 +20,9 @@
 //! velocity held at exactly zero); [`Table::holding_force`] is the force the
 //! contact must hold while stuck or on the plateau.
 
+use crate::contact::friction::FrictionLaw;
+use crate::contact::StickSlip;
 use crate::error::ModelError;
-use crate::grinder::friction::FrictionLaw;
 use crate::grinder::params::GrinderParams;
 use stickslip_solvers::{DenseMatrix, OdeProblem};
 
@@ -132,7 +133,7 @@ impl Table {
             k2: p.k2,
             v0: p.v0,
             x0: p.x0,
-            law: FrictionLaw::from_params(p),
+            law: p.friction_law(),
             v_reg: p.v_reg,
             friction: TableFriction::Smooth,
         }
@@ -156,7 +157,14 @@ impl Table {
     /// Slideway friction force on the table and its derivative in `v1`.
     #[must_use]
     pub fn friction_force(&self, t: f64, y: &[f64]) -> (f64, f64) {
-        match self.friction {
+        self.friction_force_for(self.friction, t, y)
+    }
+
+    /// The slideway friction force and its derivative in `v1` if it were obtained as
+    /// `friction` (the energy account of a state sampled in an earlier mode).
+    #[must_use]
+    pub fn friction_force_for(&self, friction: TableFriction, t: f64, y: &[f64]) -> (f64, f64) {
+        match friction {
             TableFriction::Smooth => self.law.smooth(y[1], self.v_reg),
             TableFriction::Fixed(f) => (f, 0.0),
             TableFriction::Stuck => (self.holding_force(t, y), 0.0),
@@ -164,10 +172,7 @@ impl Table {
                 let h = self.holding_force(t, y);
                 (if sign * h >= floor { h } else { sign * floor }, 0.0)
             }
-            TableFriction::Slip(s) => {
-                let (f, df) = self.law.branch(s * y[1]);
-                (s * f, df)
-            }
+            TableFriction::Slip(s) => StickSlip::new(self.law).slip_force(s, y[1]),
         }
     }
 

@@ -233,7 +233,7 @@ where
 pub struct NativeHybridRun {
     /// The summed counters and the final state (`h0` is the first start's).
     pub run: NativeRun,
-    /// Times of the mode switches, in order.
+    /// Times of the events at which some contact's mode changed, in order.
     pub switch_times: Vec<f64>,
 }
 
@@ -280,10 +280,11 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
         if fired.is_empty() {
             continue;
         }
-        let before = sys.mode();
+        let modes = |sys: &S| (0..sys.contact_count()).map(|k| sys.contact_mode(k)).collect::<Vec<_>>();
+        let before = modes(sys);
         match sys.transition(t, &mut y, &fired).map_err(|e| NativeError::Diffsol(e.to_string()))? {
-            Transition::Switch(m) => {
-                if m != before {
+            Transition::Switch(_) => {
+                if modes(sys) != before {
                     switch_times.push(t);
                 }
             }

@@ -1,9 +1,17 @@
-//! The discrete modes shared by every model, and what a stick–slip run reports.
+//! The contact layer: the discrete modes shared by every model, friction laws as
+//! values ([`friction`]), the one stick/slip component every frictional contact is
+//! an instance of ([`stick_slip`]), and what a stick–slip run reports.
 //!
 //! Every model of the catalog is a [`Model`]: a [`HybridSystem`] with
 //! [`ContactMode`] modes that may name a sliding body and offer an energy account;
 //! a smooth problem is one with a single mode and no guards ([`Smooth`]), so one
 //! driver (`stickslip_solvers::run_hybrid`) runs them all.
+
+pub mod friction;
+pub mod stick_slip;
+
+pub use friction::FrictionLaw;
+pub use stick_slip::StickSlip;
 
 use crate::energy::EnergyAccount;
 use crate::observe::Observed;

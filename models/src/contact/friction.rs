@@ -1,13 +1,17 @@
-//! Friction laws of the slideway (DESIGN 4.2) as plain force functions of the
-//! sliding velocity: SI in (m/s), newtons out, each with its derivative `dF/dv`
-//! (for analytic Jacobians) and its static limit.
+//! Friction laws as values (DESIGN 4.2; issue 14): plain force functions of the
+//! sliding velocity, independent of any machine's parameters, shared by the grinder's
+//! slideway, the block on the belt and every block of the Burridge–Knopoff chain.
+//! Each law gives its force with its derivative `dF/dv` (for analytic Jacobians) and
+//! its static limit; units are the model's (SI for the machines, dimensionless for
+//! the chain), except that the `A B` of the paper's laws acts on mm/s.
 //!
 //! Every law is given by its *sliding curve* `S(v)`, the force magnitude for
 //! `v >= 0`; the kinetic force for either direction is the odd extension
 //! `sign(v) S(|v|)`, which jumps at `v = 0`. Exact stick/slip (the force inside the
-//! static limit while stuck) is mode logic ([`crate::grinder::hybrid`]), where a
-//! slip mode of sign `s` uses the curve continued past zero, [`FrictionLaw::branch`];
-//! the smooth variant (`contact=smooth`) uses [`FrictionLaw::smooth`], a Lipschitz regularisation
+//! static limit while stuck) is the contact's mode logic
+//! ([`crate::contact::stick_slip`]), where a slip mode of sign `s` uses the curve
+//! continued past zero, [`FrictionLaw::branch`]; a smooth variant (`contact=smooth`)
+//! uses [`FrictionLaw::smooth`], a Lipschitz regularisation
 //! `tanh(v / v_reg) S(sqrt(v^2 + v_reg^2))` that equals the law to rounding for
 //! `|v| >> v_reg` and behaves like a very stiff viscous contact (slope
 //! `S(v_reg)/v_reg`) near rest.
@@ -19,8 +23,6 @@
 //! the static limit `F0` only (and therefore coincides with `Falling` as a smooth
 //! law). The hybrid layer imposes the held value through
 //! [`TableFriction::Fixed`](crate::grinder::phase1::TableFriction::Fixed).
-
-use crate::grinder::params::{FrictionKind, GrinderParams};
 
 /// Converts m/s to mm/s (the unit the paper's `A B` coefficients act on).
 const MM_PER_M: f64 = 1e3;
@@ -96,18 +98,32 @@ pub enum FrictionLaw {
         /// Viscous coefficient \[N s/m\].
         sigma2: f64,
     },
+    /// The velocity-weakening law of Carlson, Langer, Shaw and Tang (Phys. Rev. A 44,
+    /// 884, 1991) used with the Burridge–Knopoff chain: static limit `f0`, a drop to
+    /// `f0 (1 - sigma)` as soon as the contact slides, then
+    /// `S(v) = f0 (1 - sigma) / (1 + 2 alpha v / (1 - sigma))`.
+    CarlsonLanger {
+        /// Static limit (the unit force of the dimensionless chain).
+        f0: f64,
+        /// Drop from the static to the kinetic force at rest, `0 <= sigma < 1`.
+        sigma: f64,
+        /// Velocity-weakening rate `alpha` (the law's argument is `2 alpha v`).
+        alpha: f64,
+    },
 }
 
 impl FrictionLaw {
-    /// The law selected by `p.friction`, with its constants from `p`.
+    /// Coulomb friction given by its forces: static limit `fs`, kinetic force `fk`.
     #[must_use]
-    pub fn from_params(p: &GrinderParams) -> Self {
-        match p.friction {
-            FrictionKind::Paper => FrictionLaw::Paper { f0: p.f0, a: p.fric_a, b: p.fric_b },
-            FrictionKind::Falling => FrictionLaw::Falling { f0: p.f0, a: p.fric_a, b: p.fric_b },
-            FrictionKind::Coulomb => FrictionLaw::Coulomb { mu_s: p.mu_s, mu_k: p.mu_k, fn_: p.fn_ },
-            FrictionKind::Stribeck => FrictionLaw::Stribeck { fc: p.fc, fs: p.fs, vs: p.vs, sigma2: p.sigma2 },
-        }
+    pub fn coulomb(fs: f64, fk: f64) -> Self {
+        FrictionLaw::Coulomb { mu_s: fs, mu_k: fk, fn_: 1.0 }
+    }
+
+    /// The memoryless falling law `fs / (1 + delta v)` with `delta` per unit velocity
+    /// (s/m in SI), written in the paper's form (`A = delta`, `B = 1e-3` s/mm).
+    #[must_use]
+    pub fn falling(fs: f64, delta: f64) -> Self {
+        FrictionLaw::Falling { f0: fs, a: delta, b: 1.0 / MM_PER_M }
     }
 
     /// The sliding curve `S(v)` \[N\] for `v >= 0` (the force magnitude while sliding).
@@ -117,6 +133,10 @@ impl FrictionLaw {
             FrictionLaw::Paper { f0, a, b } | FrictionLaw::Falling { f0, a, b } => falling_ab(v, f0, a, b),
             FrictionLaw::Coulomb { mu_k, fn_, .. } => mu_k * fn_,
             FrictionLaw::Stribeck { fc, fs, vs, sigma2 } => stribeck(v, fc, fs, vs, sigma2),
+            FrictionLaw::CarlsonLanger { f0, sigma, alpha } => {
+                let k = 1.0 - sigma;
+                f0 * k / (1.0 + 2.0 * alpha * v / k)
+            }
         }
     }
 
@@ -127,6 +147,10 @@ impl FrictionLaw {
             FrictionLaw::Paper { f0, a, b } | FrictionLaw::Falling { f0, a, b } => falling_ab_dv(v, f0, a, b),
             FrictionLaw::Coulomb { .. } => 0.0,
             FrictionLaw::Stribeck { fc, fs, vs, sigma2 } => stribeck_dv(v, fc, fs, vs, sigma2),
+            FrictionLaw::CarlsonLanger { f0, sigma, alpha } => {
+                let q = 1.0 + 2.0 * alpha * v / (1.0 - sigma);
+                -2.0 * alpha * f0 / (q * q)
+            }
         }
     }
 
@@ -139,7 +163,8 @@ impl FrictionLaw {
     /// continuation must not create dynamics there. Coulomb is constant and Stribeck
     /// is continued as written (its viscous term makes the slope at 0 positive).
     ///
-    /// The `A B` laws are held at their value at rest, `F0` (slope 0). Their own
+    /// The `A B` laws and Carlson–Langer are held at their value at rest, `S(0)`
+    /// (slope 0). Their own
     /// continuation `F0 / (1 + A B u)` has the slope of the curve at 0, `-F0 A B`: a
     /// negative damping that, at a breakaway (where `v1' = (H - F0)/m1` starts at
     /// 0), amplifies any wrong-side error at the rate `F0 A B / m1 - c1 / m1`. That
@@ -159,6 +184,7 @@ impl FrictionLaw {
             FrictionLaw::Stribeck { fc, fs, vs, sigma2 } => {
                 (stribeck(u, fc, fs, vs, sigma2), stribeck_dv(u, fc, fs, vs, sigma2))
             }
+            FrictionLaw::CarlsonLanger { f0, sigma, .. } => (f0 * (1.0 - sigma), 0.0),
         }
     }
 
@@ -169,6 +195,7 @@ impl FrictionLaw {
             FrictionLaw::Paper { f0, .. } | FrictionLaw::Falling { f0, .. } => f0,
             FrictionLaw::Coulomb { mu_s, fn_, .. } => mu_s * fn_,
             FrictionLaw::Stribeck { fs, .. } => fs,
+            FrictionLaw::CarlsonLanger { f0, .. } => f0,
         }
     }
 
@@ -206,13 +233,30 @@ impl FrictionLaw {
 mod tests {
     use super::*;
 
-    fn laws() -> [FrictionLaw; 4] {
+    fn laws() -> [FrictionLaw; 5] {
         [
+            FrictionLaw::CarlsonLanger { f0: 1000.0, sigma: 0.01, alpha: 2.5e3 },
             FrictionLaw::Paper { f0: 1200.0, a: 0.23, b: 1.033 },
             FrictionLaw::Falling { f0: 1000.0, a: 0.3, b: 2.0 },
             FrictionLaw::Coulomb { mu_s: 0.6, mu_k: 0.4, fn_: 2040.5 },
             FrictionLaw::Stribeck { fc: 800.0, fs: 1200.0, vs: 1.5e-3, sigma2: 1e4 },
         ]
+    }
+
+    /// The constructors by force give the laws they name: Coulomb exactly `fs`/`fk`;
+    /// falling `fs / (1 + delta v)` (to rounding: it is evaluated in the paper's
+    /// mm/s form). Carlson–Langer: `S(0) = f0 (1 - sigma)` and, at `2 alpha v = 1 -
+    /// sigma`, half of it (its definition in Carlson et al. 1991).
+    #[test]
+    fn laws_by_force_and_the_carlson_langer_curve() {
+        let c = FrictionLaw::coulomb(2.0, 1.0);
+        assert_eq!((c.static_limit(), c.sliding(0.3), c.sliding_dv(0.3)), (2.0, 1.0, 0.0));
+        let f = FrictionLaw::falling(2.0, 3.0);
+        assert_eq!(f.static_limit(), 2.0);
+        assert!((f.sliding(0.05) - 2.0 / 1.15).abs() < 1e-15);
+        let cl = FrictionLaw::CarlsonLanger { f0: 1.0, sigma: 0.01, alpha: 2.5 };
+        assert_eq!((cl.static_limit(), cl.sliding(0.0), cl.branch(-0.1).0), (1.0, 0.99, 0.99));
+        assert!((cl.sliding(0.99 / 5.0) - 0.495).abs() < 1e-15);
     }
 
     #[test]

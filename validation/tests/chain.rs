@@ -1,0 +1,111 @@
+//! The Burridge–Knopoff chain (`stickslip_models::chain`) against what is known
+//! without running it: one block is the block on a belt (the same equations in the
+//! frame of the plate, `x = X - ν t`, `v = W - ν`, belt speed `-ν`), whose first
+//! breakaway from rest at the plate's position is at `t = 1/ν` exactly (the holding
+//! force is `ν t`); a mirror-symmetric chain stays mirror-symmetric (the equations
+//! with free ends are invariant under `j -> N - 1 - j`); and a stuck block's velocity
+//! is exactly zero.
+
+use stickslip_models::belt::Belt;
+use stickslip_models::chain::{uniform, Chain, ChainParams};
+use stickslip_models::contact::FrictionLaw;
+use stickslip_models::ContactMode;
+use stickslip_solvers::{registry, run_hybrid, HybridOptions, HybridRun, HybridSystem, Options};
+
+const NU: f64 = 0.01;
+
+fn params(n: usize, sigma: f64) -> ChainParams {
+    ChainParams { n, l2: 100.0, nu: NU, alpha: 2.5, sigma, exact: true, v_reg: 1e-4 }
+}
+
+fn solve<S: HybridSystem<Mode = ContactMode> + Clone + 'static>(
+    method: &str,
+    sys: &S,
+    y0: &[f64],
+    rtol: f64,
+    t_end: f64,
+    samples: &[f64],
+) -> HybridRun<ContactMode> {
+    let opts = Options::new(rtol, rtol * 1e-3).with_max_steps(1_000_000);
+    let mut s = registry::build(method, sys.clone(), 0.0, y0, opts).unwrap();
+    run_hybrid(&mut s, t_end, samples, &HybridOptions { sample_switches: false, ..HybridOptions::default() }).unwrap()
+}
+
+/// One block: the same switch times as the belt with the same law, `m = k = 1`,
+/// `c = 0`, belt speed `-ν` (to 1e-10 relative: two integrations of one solution in
+/// different coordinates at rtol 1e-12), and the first breakaway at `1/ν`.
+#[test]
+fn one_block_is_the_belt() {
+    let law = FrictionLaw::CarlsonLanger { f0: 1.0, sigma: 0.01, alpha: 2.5 };
+    let belt = Belt::new(1.0, 1.0, 0.0, -NU, law).unwrap();
+    let chain = Chain::new(params(1, 0.01)).unwrap();
+    for method in ["rodas5p", "radau5"] {
+        let b = solve(method, &belt, &[0.0, -NU], 1e-12, 800.0, &[]);
+        let c = solve(method, &chain, &[0.0, 0.0], 1e-12, 800.0, &[]);
+        assert!(c.switches.len() >= 6, "{method}: {:?}", c.switches);
+        assert_eq!(b.switches.len(), c.switches.len(), "{method}");
+        assert!((c.switches[0].t - 1.0 / NU).abs() <= 1e-12 / NU, "{method}: first slip at {}", c.switches[0].t);
+        for (sb, sc) in b.switches.iter().zip(&c.switches) {
+            assert_eq!((sb.from, sb.to), (sc.from, sc.to), "{method}");
+            assert!((sb.t - sc.t).abs() <= 1e-10 * sc.t, "{method}: {} vs {}", sb.t, sc.t);
+        }
+    }
+}
+
+/// A mirror-symmetric start (`X_j = X_{N-1-j}`, 7 blocks) stays symmetric through
+/// many events, mirror blocks switching at the same instants; stuck blocks sampled
+/// have `W = 0.0` exactly.
+#[test]
+fn symmetric_chain_stays_symmetric() {
+    let n = 7;
+    let chain = Chain::new(params(n, 0.01)).unwrap();
+    let mut y0 = vec![0.0; 2 * n];
+    for j in 0..n {
+        y0[2 * j] = -0.01 * uniform(5, j.min(n - 1 - j) as u64);
+    }
+    let times: Vec<f64> = (1..=60).map(|k| 5.0 * k as f64).collect();
+    for method in ["rodas5p", "bdf"] {
+        let run = solve(method, &chain, &y0, 1e-10, 300.0, &times);
+        let blocks = |k: usize| run.switches.iter().filter(|s| s.contact == k).count();
+        assert!(blocks(0) >= 4 && blocks(n / 2) >= 4, "{method}: {:?}", run.switches.len());
+        for j in 0..n {
+            assert_eq!(blocks(j), blocks(n - 1 - j), "{method}: block {j}");
+        }
+        for k in 0..run.samples.len() {
+            let y = run.samples.state(k);
+            for j in 0..n / 2 {
+                let m = n - 1 - j;
+                let scale = 1.0 + y[2 * j].abs();
+                assert!((y[2 * j] - y[2 * m]).abs() <= 1e-7 * scale, "{method} t = {}: x{j}", run.samples.t[k]);
+                assert!((y[2 * j + 1] - y[2 * m + 1]).abs() <= 1e-7, "{method} t = {}: w{j}", run.samples.t[k]);
+            }
+        }
+    }
+}
+
+/// Every block sticks exactly: in the samples taken while a block is stuck (its last
+/// switch before the sample went into stick) its velocity is 0.0, not a small number.
+#[test]
+fn stuck_blocks_have_zero_velocity_exactly() {
+    let n = 6;
+    let chain = Chain::new(params(n, 0.01)).unwrap();
+    // Small enough that every block starts stuck (|l² ΔX| <= 100 * 2 * 0.002 < 1).
+    let y0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { -0.002 * uniform(2, (i / 2) as u64) } else { 0.0 }).collect();
+    let times: Vec<f64> = (1..=400).map(|k| 0.5 * k as f64).collect();
+    for method in ["rodas4", "radau5", "bdf"] {
+        let run = solve(method, &chain, &y0, 1e-8, 200.0, &times);
+        let mut checked = 0;
+        for k in 0..run.samples.len() {
+            let t = run.samples.t[k];
+            for j in 0..n {
+                let last = run.switches.iter().rev().find(|s| s.contact == j && s.t <= t);
+                let stuck = last.is_none_or(|s| s.to == ContactMode::Stick);
+                if stuck {
+                    assert_eq!(run.samples.state(k)[2 * j + 1], 0.0, "{method}: block {j} at t = {t}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100, "{method}: {checked}");
+    }
+}
