@@ -22,8 +22,10 @@
 //! through differences and `ν t - X_j`, so `y(t + s) = y(t) + s d` with `d = ν` on
 //! every position: the chain has the drift symmetry of [`Model::drift`].
 //!
-//! Until the banded linear-algebra path lands (issue 14), the iteration matrices are
-//! dense: `n` is limited to [`MAX_BLOCKS`] blocks.
+//! The chain declares its band ([`OdeProblem::jacobian_structure`]), so the
+//! implicit methods store and factorise band matrices: memory and the cost of a
+//! factorisation grow linearly with `n` (the diffsol adapters, which hold dense
+//! matrices, refuse chains beyond a few thousand blocks).
 
 use crate::catalog::ModelInstance;
 use crate::contact::{ContactMode, FrictionLaw, Model, StickSlip};
@@ -31,12 +33,13 @@ use crate::energy::{EnergyAccount, Power};
 use crate::error::ModelError;
 use crate::params::{check_in, ParamSet, ParamSpec, Range};
 use stickslip_solvers::{
-    DenseMatrix, Direction, EventSet, HybridSystem, OdeProblem, Result as SolverResult, SolverError, Transition,
+    DenseMatrix, Direction, EventSet, HybridSystem, JacobianStructure, OdeProblem, Result as SolverResult, SolverError,
+    Transition,
 };
 
-/// The largest chain the dense linear algebra holds (a 2000 × 2000 iteration matrix
-/// is 32 MB; radau5 keeps four of that size).
-pub const MAX_BLOCKS: usize = 1000;
+/// The largest chain accepted (its state, band matrices and event records all grow
+/// linearly: about 200 MB of band storage for radau5 at this size).
+pub const MAX_BLOCKS: usize = 100_000;
 
 /// The chain's parameters (dimensionless, as in Carlson and Langer).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,6 +178,11 @@ impl OdeProblem for Chain {
 
     fn is_autonomous(&self) -> bool {
         false
+    }
+
+    /// Block `j`'s velocity row reaches its neighbours' positions, `2 (j ± 1)`.
+    fn jacobian_structure(&self) -> JacobianStructure {
+        JacobianStructure::Banded { lower: 3, upper: 1 }
     }
 }
 
@@ -461,6 +469,9 @@ mod tests {
             let mut flow = DenseMatrix::zeros(2 * n, 2 * n);
             let mut integ = DenseMatrix::zeros(2 * n, 2 * n);
             assert!(c.flow_jacobian(t, &y, &mut flow) && c.jacobian(t, &y, &mut integ));
+            // The Jacobian fits the band the chain declares.
+            let mut banded = DenseMatrix::with_structure(2 * n, c.jacobian_structure());
+            assert!(banded.band().is_some() && c.jacobian(t, &y, &mut banded) && banded.outside_band().is_none());
             for col in 0..2 * n {
                 let h = 1e-7;
                 let (mut yp, mut ym) = (y.clone(), y.clone());

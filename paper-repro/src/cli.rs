@@ -55,7 +55,7 @@ pub enum Command {
 /// `paper-repro chain`.
 #[derive(Debug, Args)]
 pub struct ChainArgs {
-    /// Number of blocks (1 to 1000 with the dense linear algebra).
+    /// Number of blocks (1 to 100000).
     #[arg(long, value_name = "N", default_value_t = 100, allow_hyphen_values = true, value_parser = integer)]
     pub n: i64,
     /// End time (dimensionless; default: the model's, 200).

@@ -908,7 +908,7 @@ fn chain_writes_events_plots_and_a_manifest() {
     let _ = std::fs::remove_dir_all(&dir);
     for bad in [
         &["--n", "0"][..],
-        &["--n", "1001"],
+        &["--n", "100001"],
         &["--set", "sigma=1"],
         &["--set", "seed=1.5"],
         &["--t-end", "-1"],

@@ -1,6 +1,7 @@
 //! Finite-difference Jacobian and time derivative, used when a problem supplies
 //! no analytic ones. Increments follow Hairer's RADAU5: `sqrt(u * max(1e-5, |y_j|))`.
 
+use crate::error::{Result, SolverError};
 use crate::linalg::DenseMatrix;
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
@@ -24,16 +25,53 @@ pub fn jacobian<P: OdeProblem + ?Sized>(
         return;
     }
     ywork.copy_from_slice(y);
-    for j in 0..y.len() {
-        let delta = (f64::EPSILON * y[j].abs().max(1e-5)).sqrt();
-        ywork[j] = y[j] + delta;
+    let n = y.len();
+    let delta = |j: usize| (f64::EPSILON * y[j].abs().max(1e-5)).sqrt();
+    let Some(band) = jac.band() else {
+        for j in 0..n {
+            ywork[j] = y[j] + delta(j);
+            problem.rhs(t, ywork, work);
+            stats.rhs_evals += 1;
+            let inv = 1.0 / (ywork[j] - y[j]);
+            for (i, c) in jac.col_mut(j).iter_mut().enumerate() {
+                *c = (work[i] - f0[i]) * inv;
+            }
+            ywork[j] = y[j];
+        }
+        return;
+    };
+    // Columns `width` apart share no row of a band matrix: perturb them together,
+    // one RHS call per group instead of per column (Curtis, Powell and Reid 1974).
+    let width = band.lower + band.upper + 1;
+    for group in 0..width.min(n) {
+        for j in (group..n).step_by(width) {
+            ywork[j] = y[j] + delta(j);
+        }
         problem.rhs(t, ywork, work);
         stats.rhs_evals += 1;
-        let inv = 1.0 / (ywork[j] - y[j]);
-        for (i, c) in jac.col_mut(j).iter_mut().enumerate() {
-            *c = (work[i] - f0[i]) * inv;
+        for j in (group..n).step_by(width) {
+            let inv = 1.0 / (ywork[j] - y[j]);
+            for i in band.rows(j, n) {
+                jac[(i, j)] = (work[i] - f0[i]) * inv;
+            }
+            ywork[j] = y[j];
         }
-        ywork[j] = y[j];
+    }
+}
+
+/// The typed error for a Jacobian that wrote outside the band its problem declares
+/// ([`DenseMatrix::outside_band`]), `Ok` if it fitted.
+///
+/// # Errors
+/// [`SolverError::InvalidProblem`] naming the entry and the time.
+pub fn check_band(jac: &mut DenseMatrix, t: f64) -> Result<()> {
+    match (jac.outside_band(), jac.band()) {
+        (Some((i, j)), Some(b)) => Err(SolverError::InvalidProblem(format!(
+            "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside the band it declares \
+             ({} below, {} above the diagonal)",
+            b.lower, b.upper
+        ))),
+        _ => Ok(()),
     }
 }
 
@@ -99,5 +137,66 @@ mod tests {
         time_derivative(&Nonlinear, t, &y, &f0, &mut dfdt, &mut stats);
         assert!((dfdt[0] - 2.0 * t).abs() < 1e-6 && dfdt[1] == 0.0);
         assert_eq!(stats.rhs_evals, 3);
+    }
+
+    /// A nonlinear problem with lower bandwidth 2 and upper 1:
+    /// `f_i = y_i^2 + y_{i-2} y_{i-1}/(1 + i) + sin(y_{i+1})` (missing terms left out).
+    struct Banded(usize);
+    impl OdeProblem for Banded {
+        fn dim(&self) -> usize {
+            self.0
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let n = self.0;
+            for i in 0..n {
+                let mut v = y[i] * y[i];
+                if i >= 2 {
+                    v += y[i - 2] * y[i - 1] / (1.0 + i as f64);
+                }
+                if i + 1 < n {
+                    v += y[i + 1].sin();
+                }
+                dy[i] = v;
+            }
+        }
+        fn jacobian_structure(&self) -> crate::problem::JacobianStructure {
+            crate::problem::JacobianStructure::Banded { lower: 2, upper: 1 }
+        }
+    }
+
+    /// Grouped (coloured) differences on band storage agree with the exact Jacobian
+    /// (differentiated by hand) in every band entry, with one RHS call per group of
+    /// `lower + upper + 1 = 4` columns instead of one per column.
+    #[test]
+    fn coloured_differences_match_the_exact_band_jacobian() {
+        let n = 11;
+        let p = Banded(n);
+        let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
+        let mut f0 = vec![0.0; n];
+        p.rhs(0.0, &y, &mut f0);
+        let mut jac = DenseMatrix::with_structure(n, p.jacobian_structure());
+        let mut stats = Stats::default();
+        jacobian(&p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
+        assert_eq!(stats.rhs_evals, 4);
+        for i in 0..n {
+            for j in 0..n {
+                let exact = if j == i {
+                    2.0 * y[i]
+                } else if i >= 2 && j == i - 2 {
+                    y[i - 1] / (1.0 + i as f64)
+                } else if i >= 2 && j == i - 1 {
+                    y[i - 2] / (1.0 + i as f64)
+                } else if j == i + 1 {
+                    y[i + 1].cos()
+                } else {
+                    0.0
+                };
+                assert!((jac[(i, j)] - exact).abs() < 1e-6, "({i},{j}): {} vs {exact}", jac[(i, j)]);
+            }
+        }
+        assert!(check_band(&mut jac, 0.0).is_ok());
+        jac[(0, 5)] = 1.0;
+        assert!(matches!(check_band(&mut jac, 0.0), Err(SolverError::InvalidProblem(_))));
+        assert!(check_band(&mut jac, 0.0).is_ok(), "reported once");
     }
 }

@@ -34,6 +34,7 @@
 //! switching, and a work-precision loop over the registry
 //! (`cargo run --release --example NAME`).
 
+pub mod band;
 pub mod builder;
 mod control;
 pub mod error;
@@ -66,7 +67,7 @@ pub use linalg::DenseMatrix;
 pub use methods::registry;
 pub use monitor::{Extrema, Monitor, MonitorLocator, MonitorLog};
 pub use options::{Atol, Options};
-pub use problem::{MassMatrix, OdeProblem};
+pub use problem::{JacobianStructure, MassMatrix, OdeProblem};
 pub use solve::{solve_stepper, DenseOutput, Event, Output, Solution, SolveOptions};
 pub use stats::Stats;
 pub use stepper::Stepper;

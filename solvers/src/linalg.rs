@@ -1,7 +1,12 @@
-//! Dense matrices and a reusable LU factorisation.
+//! Dense and banded matrices and a reusable LU factorisation.
 //!
 //! The matrix type is a plain column-major buffer so that problem code does not
-//! depend on a linear-algebra crate. The factorisation is a partial-pivoting LU
+//! depend on a linear-algebra crate. It is stored dense or, for a problem that
+//! declares a banded Jacobian ([`crate::problem::JacobianStructure`]), in LAPACK's
+//! band layout ([`crate::band`]); problems write entries by index either way, so
+//! the same Jacobian code fills both. A write outside the band is not lost silently:
+//! it is recorded ([`DenseMatrix::outside_band`]) and the method stops with a typed
+//! error. The factorisation is a partial-pivoting LU
 //! on buffers allocated once, so that refactorising in the step loop allocates
 //! nothing: faer's above [`SMALL_SOLVE`] unknowns, a direct one in the same
 //! layout (`small_lu`) below, where faer's set-up costs more than the arithmetic.
@@ -11,21 +16,76 @@ use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::{MatMut, MatRef, Par};
 use std::ops::{Index, IndexMut};
 
+use crate::band::{self, Band};
+use crate::problem::JacobianStructure;
 use crate::small_lu;
 
-/// A square or rectangular dense matrix stored column by column.
+/// The largest dimension of a dense iteration matrix a method will allocate (512 MB
+/// per matrix): beyond it a problem must declare a banded structure.
+pub const MAX_DENSE_DIM: usize = 8192;
+
+/// Refuses dense `n × n` matrices beyond [`MAX_DENSE_DIM`] before they are allocated
+/// (an allocation failure would abort the process).
+///
+/// # Errors
+/// [`crate::SolverError::InvalidProblem`] saying what it would cost.
+pub fn check_dense_size(n: usize, who: &str) -> crate::Result<()> {
+    if n > MAX_DENSE_DIM {
+        return Err(crate::SolverError::InvalidProblem(format!(
+            "{who} would hold dense {n} x {n} matrices ({:.0} MB each); the limit is {MAX_DENSE_DIM} unknowns \
+             (declare a banded Jacobian structure for larger problems)",
+            (n as f64).powi(2) * 8.0 / 1e6
+        )));
+    }
+    Ok(())
+}
+
+/// A matrix stored column by column, dense or (square only) banded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DenseMatrix {
     nrows: usize,
     ncols: usize,
     data: Vec<f64>,
+    band: Option<Band>,
+    /// Target of writes outside the band (their value is dropped).
+    spill: f64,
+    /// The first entry written outside the band since the last check.
+    outside: Option<(usize, usize)>,
 }
 
 impl DenseMatrix {
     /// An `nrows × ncols` matrix of zeros.
     #[must_use]
     pub fn zeros(nrows: usize, ncols: usize) -> Self {
-        Self { nrows, ncols, data: vec![0.0; nrows * ncols] }
+        Self { nrows, ncols, data: vec![0.0; nrows * ncols], band: None, spill: 0.0, outside: None }
+    }
+
+    /// An `n × n` band matrix of zeros with `band.lower` sub- and `band.upper`
+    /// super-diagonals (and room for an LU's fill-in).
+    #[must_use]
+    pub fn banded(n: usize, band: Band) -> Self {
+        Self { nrows: n, ncols: n, data: vec![0.0; n * band.column_len()], band: Some(band), spill: 0.0, outside: None }
+    }
+
+    /// An `n × n` matrix of zeros stored as `structure` says.
+    #[must_use]
+    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
+        match structure.band(n) {
+            Some(b) => Self::banded(n, b),
+            None => Self::zeros(n, n),
+        }
+    }
+
+    /// The band, for banded storage.
+    #[must_use]
+    pub fn band(&self) -> Option<Band> {
+        self.band
+    }
+
+    /// The first entry written outside the band since the last call (and forgets it):
+    /// a Jacobian that does not fit the structure its problem declared.
+    pub fn outside_band(&mut self) -> Option<(usize, usize)> {
+        self.outside.take()
     }
 
     /// The `n × n` identity.
@@ -73,18 +133,22 @@ impl DenseMatrix {
         self.data.fill(0.0);
     }
 
-    /// Column `j` as a slice.
+    /// The stored entries of column `j` (every row for dense storage; for banded
+    /// storage the band's layout, [`crate::band`]).
     #[must_use]
     pub fn col(&self, j: usize) -> &[f64] {
-        &self.data[j * self.nrows..(j + 1) * self.nrows]
+        let len = self.band.map_or(self.nrows, Band::column_len);
+        &self.data[j * len..(j + 1) * len]
     }
 
-    /// Column `j` as a mutable slice.
+    /// The stored entries of column `j`, mutably (see [`DenseMatrix::col`]; zeroing
+    /// them zeroes the column in either storage).
     pub fn col_mut(&mut self, j: usize) -> &mut [f64] {
-        &mut self.data[j * self.nrows..(j + 1) * self.nrows]
+        let len = self.band.map_or(self.nrows, Band::column_len);
+        &mut self.data[j * len..(j + 1) * len]
     }
 
-    /// The column-major storage.
+    /// The storage, column by column (its layout depends on the storage).
     #[must_use]
     pub fn as_slice(&self) -> &[f64] {
         &self.data
@@ -96,15 +160,25 @@ impl DenseMatrix {
         debug_assert_eq!(out.len(), self.nrows);
         out.fill(0.0);
         for (j, &xj) in x.iter().enumerate() {
-            if xj != 0.0 {
-                for (o, &a) in out.iter_mut().zip(self.col(j)) {
-                    *o += a * xj;
+            if xj == 0.0 {
+                continue;
+            }
+            match self.band {
+                None => {
+                    for (o, &a) in out.iter_mut().zip(self.col(j)) {
+                        *o += a * xj;
+                    }
+                }
+                Some(b) => {
+                    for i in b.rows(j, self.nrows) {
+                        out[i] += self.data[b.offset(i, j).unwrap_or(0)] * xj;
+                    }
                 }
             }
         }
     }
 
-    /// The column-major storage, mutably.
+    /// The storage, mutably (its layout depends on the storage).
     pub fn as_mut_slice(&mut self) -> &mut [f64] {
         &mut self.data
     }
@@ -132,15 +206,30 @@ impl Index<(usize, usize)> for DenseMatrix {
     #[inline]
     fn index(&self, (i, j): (usize, usize)) -> &f64 {
         assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
-        &self.data[j * self.nrows + i]
+        match self.band {
+            None => &self.data[j * self.nrows + i],
+            Some(b) => b.offset(i, j).map_or(&0.0, |k| &self.data[k]),
+        }
     }
 }
 
 impl IndexMut<(usize, usize)> for DenseMatrix {
+    /// An entry outside the band of a banded matrix is recorded
+    /// ([`DenseMatrix::outside_band`]) and what is written to it is dropped.
     #[inline]
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
         assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
-        &mut self.data[j * self.nrows + i]
+        match self.band {
+            None => &mut self.data[j * self.nrows + i],
+            Some(b) => match b.offset(i, j) {
+                Some(k) => &mut self.data[k],
+                None => {
+                    self.outside.get_or_insert((i, j));
+                    self.spill = 0.0;
+                    &mut self.spill
+                }
+            },
+        }
     }
 }
 
@@ -171,7 +260,18 @@ impl std::fmt::Debug for Lu {
 }
 
 impl Lu {
-    /// Work space for `n × n` factorisations.
+    /// Work space for `n × n` factorisations of matrices stored as `structure` says.
+    #[must_use]
+    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
+        let mut lu = Self::new(if structure.band(n).is_some() { 0 } else { n });
+        if let Some(b) = structure.band(n) {
+            lu.lu = DenseMatrix::banded(n, b);
+            lu.perm = vec![0; n];
+        }
+        lu
+    }
+
+    /// Work space for `n × n` dense factorisations.
     #[must_use]
     pub fn new(n: usize) -> Self {
         let req = factor::lu_in_place_scratch::<usize, f64>(n, n, Par::Seq, Default::default())
@@ -211,7 +311,9 @@ impl Lu {
         let stack = MemStack::new(&mut self.stack);
         let (mat, perm, perm_inv) = (&mut self.lu, &mut self.perm, &mut self.perm_inv);
         let n = mat.nrows;
-        if n <= SMALL_SOLVE {
+        if let Some(b) = mat.band {
+            band::factor(b, n, &mut mat.data, perm);
+        } else if n <= SMALL_SOLVE {
             small_lu::factor(n, &mut mat.data, perm, perm_inv, &mut self.dinv);
         } else {
             let _ = factor::lu_in_place(mat.as_faer_mut(), perm, perm_inv, Par::Seq, stack, Default::default());
@@ -243,6 +345,10 @@ impl Lu {
     pub fn det_sign(&self) -> f64 {
         debug_assert!(self.factored, "det_sign before factor");
         let n = self.lu.nrows;
+        if self.lu.band.is_some() {
+            let negative = (0..n).filter(|&i| self.lu[(i, i)] < 0.0).count() % 2 == 1;
+            return if negative != band::odd_permutation(&self.perm) { -1.0 } else { 1.0 };
+        }
         // Parity = (n - cycles) mod 2; a cycle is counted at its smallest index.
         let mut odd = false;
         let mut cycles = 0usize;
@@ -272,6 +378,10 @@ impl Lu {
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         debug_assert!(self.factored, "solve before factor");
         let n = self.lu.nrows;
+        if let Some(shape) = self.lu.band {
+            band::solve(shape, n, &self.lu.data, &self.perm, b);
+            return;
+        }
         if n <= SMALL_SOLVE {
             small_lu::solve(n, &self.lu.data, &self.perm, &self.dinv, &mut self.work, b);
             return;

@@ -13,13 +13,17 @@ use faer::{MatMut, MatRef, Par};
 
 pub use faer::c64;
 
+use crate::band::{self, Band};
 use crate::linalg::Singular;
+use crate::problem::JacobianStructure;
 use crate::small_lu::{self, SMALL_SOLVE};
 
 /// A partial-pivoting LU factorisation of a complex `n × n` matrix stored column by
 /// column, with all work space allocated at construction.
 pub struct ComplexLu {
     n: usize,
+    /// Banded storage ([`crate::band`]) or dense (`None`).
+    band: Option<Band>,
     lu: Vec<c64>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
@@ -45,6 +49,7 @@ impl ComplexLu {
             .or(solve::solve_in_place_scratch::<usize, c64>(n, 1, Par::Seq));
         Self {
             n,
+            band: None,
             lu: vec![c64::new(0.0, 0.0); n * n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
@@ -55,8 +60,32 @@ impl ComplexLu {
         }
     }
 
-    /// Mutable access to the column-major storage of the matrix to be factorised
-    /// next (entry `(i, j)` at `j * n + i`): fill it, then call [`ComplexLu::factor`].
+    /// Work space for `n × n` factorisations of matrices stored as `structure` says
+    /// (the layout of [`crate::linalg::DenseMatrix::with_structure`]).
+    #[must_use]
+    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
+        let Some(b) = structure.band(n) else { return Self::new(n) };
+        let mut lu = Self::new(0);
+        lu.n = n;
+        lu.band = Some(b);
+        lu.lu = vec![c64::new(0.0, 0.0); n * b.column_len()];
+        lu.perm = vec![0; n];
+        lu
+    }
+
+    /// Where entry `(i, j)` is stored in [`ComplexLu::matrix_mut`] (`None`: outside
+    /// the band).
+    #[must_use]
+    pub fn offset(&self, i: usize, j: usize) -> Option<usize> {
+        match self.band {
+            None => Some(j * self.n + i),
+            Some(b) => b.offset(i, j),
+        }
+    }
+
+    /// Mutable access to the storage of the matrix to be factorised next (entry
+    /// `(i, j)` at [`ComplexLu::offset`]; column-major `j * n + i` when dense): fill
+    /// it, then call [`ComplexLu::factor`].
     pub fn matrix_mut(&mut self) -> &mut [c64] {
         self.factored = false;
         &mut self.lu
@@ -72,7 +101,9 @@ impl ComplexLu {
         }
         let n = self.n;
         let small = n <= SMALL_SOLVE;
-        if small {
+        if let Some(b) = self.band {
+            band::factor(b, n, &mut self.lu, &mut self.perm);
+        } else if small {
             small_lu::factor(n, &mut self.lu, &mut self.perm, &mut self.perm_inv, &mut self.dinv);
         } else {
             let stack = MemStack::new(&mut self.stack);
@@ -80,7 +111,7 @@ impl ComplexLu {
             let _ = factor::lu_in_place(mat, &mut self.perm, &mut self.perm_inv, Par::Seq, stack, Default::default());
         }
         for i in 0..n {
-            let d = self.lu[i * n + i];
+            let d = self.lu[self.offset(i, i).unwrap_or(0)];
             if (d.re == 0.0 && d.im == 0.0) || !(d.re.is_finite() && d.im.is_finite()) {
                 return Err(Singular);
             }
@@ -94,6 +125,10 @@ impl ComplexLu {
         debug_assert!(self.factored, "solve before factor");
         debug_assert_eq!(b.len(), self.n);
         let n = self.n;
+        if let Some(shape) = self.band {
+            band::solve(shape, n, &self.lu, &self.perm, b);
+            return;
+        }
         if n <= SMALL_SOLVE {
             small_lu::solve(n, &self.lu, &self.perm, &self.dinv, &mut self.work, b);
             return;

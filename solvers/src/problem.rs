@@ -4,6 +4,65 @@
 
 use crate::linalg::DenseMatrix;
 
+/// Where the Jacobian `∂f/∂y` (and the mass matrix) may have nonzeros: methods
+/// store and factorise the iteration matrix `αM - J` accordingly, and group the
+/// finite-difference columns that share no row (Curtis, Powell and Reid 1974).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JacobianStructure {
+    /// Any entry.
+    #[default]
+    Dense,
+    /// Only `lower` sub- and `upper` super-diagonals.
+    Banded {
+        /// Sub-diagonals.
+        lower: usize,
+        /// Super-diagonals.
+        upper: usize,
+    },
+}
+
+impl JacobianStructure {
+    /// The band for an `n × n` matrix, `None` for dense storage (also when the band
+    /// is so wide that banded storage would hold more than the dense matrix).
+    #[must_use]
+    pub fn band(self, n: usize) -> Option<crate::band::Band> {
+        match self {
+            JacobianStructure::Banded { lower, upper } if 2 * lower + upper < n => {
+                Some(crate::band::Band { lower, upper })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Checks that a problem's matrices can be stored: a dense one within
+/// [`crate::linalg::MAX_DENSE_DIM`], a dense mass matrix inside the band its Jacobian
+/// structure declares (the iteration matrix `αM - J` is stored in that band).
+///
+/// # Errors
+/// [`SolverError::InvalidProblem`](crate::SolverError::InvalidProblem) naming the
+/// size, or the first entry of `M` outside the band.
+pub fn check_structure<P: OdeProblem + ?Sized>(problem: &P) -> crate::Result<()> {
+    let n = problem.dim();
+    if problem.jacobian_structure().band(n).is_none() {
+        crate::linalg::check_dense_size(n, "this method")?;
+    }
+    if let (Some(b), MassMatrix::Dense(m)) = (problem.jacobian_structure().band(n), problem.mass()) {
+        for j in 0..n {
+            for i in 0..n {
+                if m[(i, j)] != 0.0 && b.offset(i, j).is_none() {
+                    return Err(crate::SolverError::InvalidProblem(format!(
+                        "the mass matrix has a nonzero at ({i}, {j}), outside the Jacobian's declared band \
+                         ({} below, {} above the diagonal)",
+                        b.lower, b.upper
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The mass matrix `M` of `M y' = f(t, y)`.
 #[derive(Debug, Clone, Copy)]
 pub enum MassMatrix<'a> {
@@ -83,7 +142,11 @@ impl MassMatrix<'_> {
             MassMatrix::Dense(m) => {
                 for j in 0..n {
                     for i in 0..n {
-                        out[(i, j)] += alpha * m[(i, j)];
+                        // Only the nonzeros: a banded `out` records writes outside its band.
+                        let v = m[(i, j)];
+                        if v != 0.0 {
+                            out[(i, j)] += alpha * v;
+                        }
                     }
                 }
             }
@@ -131,9 +194,17 @@ pub trait OdeProblem {
     /// `dy = f(t, y)`.
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
 
+    /// Where the Jacobian may have nonzeros (default: anywhere). A banded
+    /// structure makes the implicit methods store and factorise band matrices; an
+    /// entry written outside the band is a typed error of the run, not a silent drop.
+    fn jacobian_structure(&self) -> JacobianStructure {
+        JacobianStructure::Dense
+    }
+
     /// Writes the Jacobian `∂f/∂y` into `jac` (zeroed by the caller) and returns
     /// `true`; the default returns `false`, and the solver forms a
-    /// finite-difference Jacobian instead.
+    /// finite-difference Jacobian instead. Write entries by index: `jac` is stored as
+    /// [`jacobian_structure`](OdeProblem::jacobian_structure) says.
     fn jacobian(&self, _t: f64, _y: &[f64], _jac: &mut DenseMatrix) -> bool {
         false
     }
@@ -212,6 +283,9 @@ impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         (**self).rhs(t, y, dy);
     }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        (**self).jacobian_structure()
+    }
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
         (**self).jacobian(t, y, jac)
     }
@@ -241,6 +315,9 @@ impl<P: OdeProblem + ?Sized> OdeProblem for &P {
     }
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         (**self).rhs(t, y, dy);
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        (**self).jacobian_structure()
     }
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
         (**self).jacobian(t, y, jac)

@@ -81,6 +81,9 @@ impl<P: OdeProblem> OdeProblem for Smooth<P> {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         self.0.rhs(t, y, dy);
     }
+    fn jacobian_structure(&self) -> stickslip_solvers::JacobianStructure {
+        self.0.jacobian_structure()
+    }
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix) -> bool {
         self.0.jacobian(t, y, jac)
     }

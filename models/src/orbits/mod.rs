@@ -134,7 +134,9 @@ impl Prepared {
         let inst = spec.build()?;
         let name = inst.name;
         let body = inst.problem.sliding_body().ok_or_else(|| {
-            OrbitError::Unsupported(format!("model '{name}' has no frictional contact (no sliding body)"))
+            OrbitError::Unsupported(format!(
+                "model '{name}' has no single sliding body (periodic orbits are computed for models of one frictional contact)"
+            ))
         })?;
         let drift = inst.problem.drift().ok_or_else(|| {
             OrbitError::Unsupported(format!(

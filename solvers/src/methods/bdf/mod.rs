@@ -357,6 +357,8 @@ impl<P: OdeProblem> Bdf<P> {
     /// As [`Bdf::new`], and an order outside 1..=5.
     pub fn with_options(problem: P, t0: f64, y0: &[f64], opts: Options, bdf: BdfOptions) -> Result<Self> {
         let n = problem.dim();
+        crate::problem::check_structure(&problem)?;
+        let structure = problem.jacobian_structure();
         opts.validate(n)?;
         bdf.validate()?;
         check_state(n, t0, y0)?;
@@ -397,8 +399,8 @@ impl<P: OdeProblem> Bdf<P> {
             delta: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
-            jac: DenseMatrix::zeros(n, n),
-            lu: Lu::new(n),
+            jac: DenseMatrix::with_structure(n, structure),
+            lu: Lu::with_structure(n, structure),
             jac_valid: false,
             lu_valid: false,
             steps_at_jac: 0,
@@ -824,6 +826,9 @@ fn newton_error(failure: Failure, t: f64) -> SolverError {
         Failure::Singular => SolverError::SingularMatrix { t },
         Failure::NonFinite => SolverError::NonFinite { t },
         Failure::Diverged => SolverError::NewtonDivergence { t },
+        Failure::OutsideBand(i, j) => SolverError::InvalidProblem(format!(
+            "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside its declared band"
+        )),
     }
 }
 
@@ -945,6 +950,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.q_next = self.q;
                     self.h_next = self.h;
                 }
+                Err(failure @ Failure::OutsideBand(..)) => return Err(newton_error(failure, t_new)),
                 Err(failure) => {
                     self.z.copy_from_slice(&self.z_saved);
                     self.stats.rejected += 1;

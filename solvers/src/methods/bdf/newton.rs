@@ -62,6 +62,9 @@ pub(super) enum Failure {
     Singular,
     /// `f` or the iterate became NaN or infinite.
     NonFinite,
+    /// The Jacobian has a nonzero at this entry, outside the band its problem
+    /// declares: not a convergence failure, the run ends.
+    OutsideBand(usize, usize),
 }
 
 impl<P: OdeProblem> Bdf<P> {
@@ -100,6 +103,9 @@ impl<P: OdeProblem> Bdf<P> {
                         &mut self.tmp2,
                         &mut self.stats,
                     );
+                    if let Some((i, j)) = self.jac.outside_band() {
+                        return Err(Failure::OutsideBand(i, j));
+                    }
                     self.jac_valid = true;
                     self.steps_at_jac = self.nst;
                     jac_fresh = true;
@@ -271,6 +277,7 @@ impl<P: OdeProblem> Bdf<P> {
             MassMatrix::Dense(_) => false,
         };
         self.start_jacobian(t0);
+        fd::check_band(&mut self.jac, t0)?;
         let mut factored = self.factor_start_matrix();
         if diagonal && factored {
             let mut moved = false;
@@ -302,6 +309,7 @@ impl<P: OdeProblem> Bdf<P> {
             if moved {
                 self.weights.update(&self.z[..n], &self.z[..n]);
                 self.start_jacobian(t0);
+                fd::check_band(&mut self.jac, t0)?;
                 factored = self.factor_start_matrix();
             }
         }
@@ -355,7 +363,11 @@ impl<P: OdeProblem> Bdf<P> {
         for i in 0..n {
             if self.zero_rows[i] {
                 for j in 0..n {
-                    m[(i, j)] = self.jac[(i, j)];
+                    // Every entry of a dense matrix; a band matrix takes its band.
+                    let v = self.jac[(i, j)];
+                    if v != 0.0 || m.band().is_none() {
+                        m[(i, j)] = v;
+                    }
                 }
             }
         }

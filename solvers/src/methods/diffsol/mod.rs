@@ -213,6 +213,7 @@ where
         if opts.fixed_step.is_some() {
             return Err(SolverError::InvalidOption(format!("{} has no fixed-step mode", method.name())));
         }
+        crate::linalg::check_dense_size(n, method.name())?;
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
         let eqn = Equations::<B>::new(Box::new(problem), mass, y0);

@@ -163,6 +163,7 @@ pub fn supports<P: OdeProblem + ?Sized>(problem: &P, t0: f64, y0: &[f64]) -> Res
     if !problem.mass().is_identity() {
         return Err(NativeError::NotAnOde);
     }
+    crate::linalg::check_dense_size(n, "native diffsol").map_err(|e| NativeError::Diffsol(e.to_string()))?;
     if !problem.jacobian(t0, y0, &mut DenseMatrix::zeros(n, n)) {
         return Err(NativeError::NoAnalyticJacobian);
     }

@@ -287,6 +287,8 @@ impl<P: OdeProblem> Radau5<P> {
     /// wrong size, or a non-finite `f(t0, y0)`.
     pub fn new(problem: P, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
+        crate::problem::check_structure(&problem)?;
+        let structure = problem.jacobian_structure();
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         match problem.mass() {
@@ -331,9 +333,9 @@ impl<P: OdeProblem> Radau5<P> {
             mz: vec![0.0; n],
             ytmp: vec![0.0; n],
             ftmp: vec![0.0; n],
-            jac: DenseMatrix::zeros(n, n),
-            lu: Lu::new(n),
-            clu: ComplexLu::new(n),
+            jac: DenseMatrix::with_structure(n, structure),
+            lu: Lu::with_structure(n, structure),
+            clu: ComplexLu::with_structure(n, structure),
             weights,
             newton_w: vec![0.0; n],
             rtol,
@@ -418,7 +420,10 @@ impl<P: OdeProblem> Radau5<P> {
     }
 
     /// Jacobian at the current point (analytic or finite differences).
-    fn compute_jacobian(&mut self) {
+    ///
+    /// # Errors
+    /// A Jacobian outside its declared band ([`fd::check_band`]).
+    fn compute_jacobian(&mut self) -> Result<()> {
         fd::jacobian(
             &self.problem,
             self.t,
@@ -429,6 +434,7 @@ impl<P: OdeProblem> Radau5<P> {
             &mut self.ftmp,
             &mut self.stats,
         );
+        fd::check_band(&mut self.jac, self.t)?;
         self.jac_valid = true;
         self.jac_fresh = true;
         self.lu_h = f64::NAN;
@@ -446,6 +452,7 @@ impl<P: OdeProblem> Radau5<P> {
                 0.0
             };
         }
+        Ok(())
     }
 
     /// `err_w` = the current error weights, capped at `1/alg_floor` (see
@@ -472,22 +479,26 @@ impl<P: OdeProblem> Radau5<P> {
         for (dst, &src) in cm.iter_mut().zip(self.jac.as_slice()) {
             *dst = c64::new(-src, 0.0);
         }
+        let at = |i: usize, j: usize| self.jac.band().map_or(Some(j * n + i), |b| b.offset(i, j));
         match mass {
             MassMatrix::Identity => {
                 for i in 0..n {
-                    cm[i * n + i] += c64::new(ar, ai);
+                    cm[at(i, i).unwrap_or(0)] += c64::new(ar, ai);
                 }
             }
             MassMatrix::Diagonal(d) => {
                 for i in 0..n {
-                    cm[i * n + i] += c64::new(ar * d[i], ai * d[i]);
+                    cm[at(i, i).unwrap_or(0)] += c64::new(ar * d[i], ai * d[i]);
                 }
             }
             MassMatrix::Dense(mm) => {
                 for j in 0..n {
                     for i in 0..n {
                         let v = mm[(i, j)];
-                        cm[j * n + i] += c64::new(ar * v, ai * v);
+                        // Outside a band M is zero (checked when the method is built).
+                        if let (true, Some(k)) = (v != 0.0, at(i, j)) {
+                            cm[k] += c64::new(ar * v, ai * v);
+                        }
                     }
                 }
             }
@@ -743,7 +754,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             )?;
             self.steps_this_run += 1;
             if !self.jac_valid {
-                self.compute_jacobian();
+                self.compute_jacobian()?;
             }
             let factored = if self.lu_h == h { Factor::Ok } else { self.factor(h) };
             if factored == Factor::BeyondPole && !fixed {

@@ -70,6 +70,8 @@ impl<P: OdeProblem> Rosenbrock<P> {
     /// Invalid options, a state of the wrong size or not finite.
     pub fn new(problem: P, tab: &'static RosenbrockTableau, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
+        crate::problem::check_structure(&problem)?;
+        let structure = problem.jacobian_structure();
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         let s = tab.stages();
@@ -94,8 +96,8 @@ impl<P: OdeProblem> Rosenbrock<P> {
             ftmp: vec![0.0; n],
             cu: vec![0.0; n],
             err: vec![0.0; n],
-            jac: DenseMatrix::zeros(n, n),
-            lu: Lu::new(n),
+            jac: DenseMatrix::with_structure(n, structure),
+            lu: Lu::with_structure(n, structure),
             weights,
             controller: PiController::default(),
             derivatives_current: false,
@@ -154,9 +156,12 @@ impl<P: OdeProblem> Rosenbrock<P> {
     }
 
     /// Jacobian, `f(t, y)` and `∂f/∂t` at the current point (if not already there).
-    fn update_derivatives(&mut self) {
+    ///
+    /// # Errors
+    /// A Jacobian outside its declared band ([`fd::check_band`]).
+    fn update_derivatives(&mut self) -> Result<()> {
         if self.derivatives_current {
-            return;
+            return Ok(());
         }
         // f0 is kept current by restart() and by accepted steps (below).
         fd::jacobian(
@@ -169,8 +174,10 @@ impl<P: OdeProblem> Rosenbrock<P> {
             &mut self.ftmp,
             &mut self.stats,
         );
+        fd::check_band(&mut self.jac, self.t)?;
         fd::time_derivative(&self.problem, self.t, &self.y, &self.f0, &mut self.dfdt, &mut self.stats);
         self.derivatives_current = true;
+        Ok(())
     }
 
     /// Forms and factorises `M/(hγ) - J`.
@@ -283,7 +290,7 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
                 self.opts.fixed_step.is_some(),
             )?;
             self.steps_this_run += 1;
-            self.update_derivatives();
+            self.update_derivatives()?;
             let factored = self.factor(h);
             if !(factored && self.stages(h)) {
                 failures += 1;
