@@ -26,14 +26,24 @@ fn run(
     (out.switches.clone(), out)
 }
 
+/// The registered methods of this toolkit that have dense output (every family but
+/// the diffsol adapters, which have their own suite).
+fn own_dense_methods() -> Vec<&'static str> {
+    stickslip_solvers::registry::methods()
+        .filter(|m| m.family != "diffsol" && m.dense_order > 0)
+        .map(|m| m.name)
+        .collect()
+}
+
 #[test]
 fn coulomb_belt_event_times_match_the_closed_form() {
     let cycle = coulomb_cycle(M, K, VDR, FS, FK);
     // First stick: from x = 0 to x = fs/k at speed vdr.
     let first_stick = FS / K / VDR;
-    // ros3p included: the belt's modes are linear with constant coefficients, where its
-    // published error estimate vanished (2 switches instead of 10, x(4) off by 100 %).
-    for method in ["dopri5", "rodas5p", "rodas4", "ros3p"] {
+    // Every own method with dense output (the registry's list, so none is left out).
+    // ros3p among them: the belt's modes are linear with constant coefficients, where
+    // its published error estimate vanished (2 switches instead of 10, x(4) off by 100 %).
+    for method in own_dense_methods() {
         let (sw, _) = run(method, 1e-10, 4.0, &[]);
         assert!(sw.len() >= 10, "{method}: {sw:?}");
         assert_eq!(sw[0].from, BeltMode::Stick);

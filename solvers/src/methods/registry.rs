@@ -1,33 +1,21 @@
-//! Method names (as used on the command line) to constructors: the one place
-//! that lists the methods. Adding a tableau-based method is one line here.
+//! Method names (as used on the command line) to constructors: the one list of the
+//! methods, made from the families' tables (`rosenbrock::TABLEAUS`,
+//! `erk::TABLEAUS`) and the methods that are not tableaus (radau5, bdf, the diffsol
+//! adapters). A tableau-based method is one line in its family's table.
 
 use crate::error::{Result, SolverError};
 use crate::methods::bdf::{Bdf, BDF_INFO};
 #[cfg(feature = "diffsol")]
 use crate::methods::diffsol::{self, DiffsolMethod};
-use crate::methods::erk::{dopri5::DOPRI5, tsit5::TSIT5, Erk, ErkTableau};
+use crate::methods::erk::{self, Erk, ErkTableau};
 use crate::methods::radau5::{Radau5, RADAU5_INFO};
-use crate::methods::rosenbrock::{rodas4::RODAS4, rodas5p::RODAS5P, ros3p::ROS3P, Rosenbrock, RosenbrockTableau};
+use crate::methods::rosenbrock::{self, Rosenbrock, RosenbrockTableau};
 use crate::options::Options;
 use crate::problem::OdeProblem;
 use crate::stepper::Stepper;
+use std::sync::OnceLock;
 
-/// What a registered method is, for listings and for choosing a driver.
-#[derive(Debug, Clone, Copy)]
-pub struct MethodInfo {
-    /// Registered name.
-    pub name: &'static str,
-    /// Family ("rosenbrock", "erk", "bdf", ...).
-    pub family: &'static str,
-    /// Classical order.
-    pub order: usize,
-    /// Dense output order (0 = none).
-    pub dense_order: usize,
-    /// Accepts a singular mass matrix (index-1 DAE).
-    pub dae: bool,
-    /// One line on what it is.
-    pub summary: &'static str,
-}
+pub use crate::methods::info::MethodInfo;
 
 enum Kind {
     Bdf,
@@ -86,34 +74,36 @@ const fn diffsol(method: DiffsolMethod, summary: &'static str) -> Entry {
     }
 }
 
-static METHODS: &[Entry] = &[
-    rosenbrock(&ROS3P, "ROS3P, A-stable Rosenbrock 3(2) (Lang & Verwer)"),
-    rosenbrock(&RODAS4, "RODAS4 (Hairer-Wanner), stiffly accurate, L-stable Rosenbrock 4(3)"),
-    rosenbrock(&RODAS5P, "Rodas5P (Steinebach 2023), stiffly accurate, L-stable Rosenbrock 5(4)"),
-    Entry { info: RADAU5_INFO, kind: Kind::Radau5 },
-    Entry { info: BDF_INFO, kind: Kind::Bdf },
-    erk(&DOPRI5, "Dormand-Prince 5(4), FSAL, non-stiff reference"),
-    erk(&TSIT5, "Tsitouras 5(4), FSAL"),
-    #[cfg(feature = "diffsol")]
-    diffsol(
-        DiffsolMethod::Bdf,
-        "diffsol's variable-order BDF (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
-    ),
-    #[cfg(feature = "diffsol")]
-    diffsol(
-        DiffsolMethod::Esdirk34,
-        "diffsol's ESDIRK34 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
-    ),
-    #[cfg(feature = "diffsol")]
-    diffsol(
-        DiffsolMethod::TrBdf2,
-        "diffsol's TR-BDF2 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
-    ),
-];
+/// The methods in listing order: Rosenbrock, Radau, BDF, explicit, diffsol.
+fn entries() -> &'static [Entry] {
+    static METHODS: OnceLock<Vec<Entry>> = OnceLock::new();
+    METHODS.get_or_init(|| {
+        let mut all: Vec<Entry> = rosenbrock::TABLEAUS.iter().map(|&(tab, summary)| rosenbrock(tab, summary)).collect();
+        all.push(Entry { info: RADAU5_INFO, kind: Kind::Radau5 });
+        all.push(Entry { info: BDF_INFO, kind: Kind::Bdf });
+        all.extend(erk::TABLEAUS.iter().map(|&(tab, summary)| erk(tab, summary)));
+        #[cfg(feature = "diffsol")]
+        all.extend([
+            diffsol(
+                DiffsolMethod::Bdf,
+                "diffsol's variable-order BDF (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+            ),
+            diffsol(
+                DiffsolMethod::Esdirk34,
+                "diffsol's ESDIRK34 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+            ),
+            diffsol(
+                DiffsolMethod::TrBdf2,
+                "diffsol's TR-BDF2 (adapter over the diffsol crate; backend nalgebra, or faer with --solver diffsol.backend=faer)",
+            ),
+        ]);
+        all
+    })
+}
 
 /// All registered methods, in listing order.
 pub fn methods() -> impl Iterator<Item = &'static MethodInfo> {
-    METHODS.iter().map(|e| &e.info)
+    entries().iter().map(|e| &e.info)
 }
 
 /// The registered method called `name`.
@@ -125,9 +115,9 @@ pub fn method_info(name: &str) -> Result<&'static MethodInfo> {
 }
 
 fn find(name: &str) -> Result<&'static Entry> {
-    METHODS.iter().find(|e| e.info.name == name).ok_or_else(|| SolverError::UnknownMethod {
+    entries().iter().find(|e| e.info.name == name).ok_or_else(|| SolverError::UnknownMethod {
         name: name.to_string(),
-        known: METHODS.iter().map(|e| e.info.name).collect::<Vec<_>>().join(", "),
+        known: entries().iter().map(|e| e.info.name).collect::<Vec<_>>().join(", "),
     })
 }
 

@@ -110,7 +110,7 @@ pub use nordsieck::MAX_ORDER;
 use crate::error::{Result, SolverError};
 use crate::initial_step::initial_step;
 use crate::linalg::{DenseMatrix, Lu};
-use crate::methods::registry::MethodInfo;
+use crate::methods::info::MethodInfo;
 use crate::norm::{wrms, ErrorWeights};
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};

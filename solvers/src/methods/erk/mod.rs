@@ -26,6 +26,12 @@ pub mod tsit5;
 
 pub use tableau::ErkTableau;
 
+/// Every explicit Runge–Kutta tableau with its one-line summary (iterated by the
+/// registry and the order-condition tests: a new method is its tableau file plus one
+/// line here).
+pub static TABLEAUS: &[(&ErkTableau, &str)] =
+    &[(&dopri5::DOPRI5, "Dormand-Prince 5(4), FSAL, non-stiff reference"), (&tsit5::TSIT5, "Tsitouras 5(4), FSAL")];
+
 use crate::control::PiController;
 use crate::error::{Result, SolverError};
 use crate::initial_step::initial_step;

@@ -85,17 +85,20 @@ impl ErkTableau {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{dopri5::DOPRI5, tsit5::TSIT5};
+    use super::super::dopri5::DOPRI5;
     use super::*;
     use crate::methods::rosenbrock::order_conditions::{max_order_satisfied, residuals};
 
-    const ALL: [&ErkTableau; 2] = [&DOPRI5, &TSIT5];
+    /// Every registered explicit tableau (the family's table).
+    fn all() -> impl Iterator<Item = &'static ErkTableau> {
+        super::super::TABLEAUS.iter().map(|&(tab, _)| tab)
+    }
 
     #[test]
     fn classical_and_embedded_orders_are_exact() {
         // Rooted-tree conditions up to order 6: the published orders must hold to
         // rounding and the next order must fail.
-        for tab in ALL {
+        for tab in all() {
             let c = tab.as_classical();
             assert_eq!(max_order_satisfied(&c.b, &c, 1e-12), tab.order, "{}", tab.name);
             assert_eq!(max_order_satisfied(&c.b_hat, &c, 1e-12), tab.embedded_order, "{} embedded", tab.name);
@@ -104,7 +107,7 @@ mod tests {
 
     #[test]
     fn dense_output_has_its_order_and_interpolates() {
-        for tab in ALL {
+        for tab in all() {
             let c = tab.as_classical();
             let mut w = vec![0.0; tab.stages()];
             for theta in [0.2, 0.5, 0.7] {
@@ -140,7 +143,7 @@ mod tests {
         // R from the tableau (computed independently with mpmath at 30 digits:
         // DOPRI5 3.306567892634946, Tsit5 3.506846993804948; Hairer, Norsett &
         // Wanner I, IV.2 quote 3.3 for DOPRI5).
-        for tab in ALL {
+        for tab in all() {
             let r = stability_polynomial(tab);
             let rz = |x: f64| r.iter().rev().fold(0.0, |acc, c| acc * x + c);
             let b = tab.stability_boundary;
@@ -158,7 +161,7 @@ mod tests {
 
     #[test]
     fn nodes_are_row_sums_and_fsal_rows_equal_the_weights() {
-        for tab in ALL {
+        for tab in all() {
             for i in 0..tab.stages() {
                 let sum: f64 = tab.a[i].iter().sum();
                 assert!((sum - tab.c[i]).abs() < 1e-14, "{} row {i}", tab.name);

@@ -139,7 +139,7 @@ use crate::fd;
 use crate::initial_step::initial_step;
 use crate::linalg::{DenseMatrix, Lu};
 use crate::linalg_complex::{c64, ComplexLu};
-use crate::methods::registry::MethodInfo;
+use crate::methods::info::MethodInfo;
 use crate::norm::{wrms, ErrorWeights};
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};

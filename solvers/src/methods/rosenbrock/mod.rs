@@ -19,6 +19,15 @@ pub mod tableau;
 
 pub use tableau::RosenbrockTableau;
 
+/// Every Rosenbrock tableau with its one-line summary: the registry, the
+/// order-condition tests and the validation suite all iterate this table, so a new
+/// method is its tableau file plus one line here.
+pub static TABLEAUS: &[(&RosenbrockTableau, &str)] = &[
+    (&ros3p::ROS3P, "ROS3P, A-stable Rosenbrock 3(2) (Lang & Verwer)"),
+    (&rodas4::RODAS4, "RODAS4 (Hairer-Wanner), stiffly accurate, L-stable Rosenbrock 4(3)"),
+    (&rodas5p::RODAS5P, "Rodas5P (Steinebach 2023), stiffly accurate, L-stable Rosenbrock 5(4)"),
+];
+
 use crate::control::PiController;
 use crate::error::{Result, SolverError};
 use crate::fd;

@@ -288,15 +288,18 @@ mod tests {
     fn l_stability_flags_match_the_stability_function_at_infinity() {
         // ROS3P: R(∞) = 1 - √3 (A-stable only); RODAS4, Rodas5P: R(∞) = 0 (stiffly accurate).
         assert!((stability_at_infinity(&ROS3P) - (1.0 - 3f64.sqrt())).abs() < 1e-12);
-        for tab in [&ROS3P, &RODAS4, &RODAS5P] {
+        for &(tab, _) in super::super::TABLEAUS {
             assert_eq!(stability_at_infinity(tab).abs() < 1e-12, tab.l_stable, "{}", tab.name);
         }
     }
 
-    use super::super::{rodas4::RODAS4, rodas5p::RODAS5P, ros3p::ROS3P};
+    use super::super::ros3p::ROS3P;
     use super::*;
 
-    const ALL: [&RosenbrockTableau; 3] = [&ROS3P, &RODAS4, &RODAS5P];
+    /// Every registered Rosenbrock tableau (the family's table, so none is left out).
+    fn all() -> impl Iterator<Item = &'static RosenbrockTableau> {
+        super::super::TABLEAUS.iter().map(|&(tab, _)| tab)
+    }
     /// Conditions that hold are met to about this (coefficients have ~16 digits).
     const TOL: f64 = 1e-12;
     /// A condition that fails must fail by more than this (not a rounding artefact).
@@ -343,14 +346,14 @@ mod tests {
 
     #[test]
     fn shapes() {
-        for tab in ALL {
+        for tab in all() {
             check_shape(tab).unwrap();
         }
     }
 
     #[test]
     fn classical_order_is_exact() {
-        for tab in ALL {
+        for tab in all() {
             let cl = tab.classical();
             let p = max_order_satisfied(&cl.b, &cl, TOL);
             assert_eq!(p, tab.order, "{}: conditions hold to order {p}", tab.name);
@@ -366,7 +369,7 @@ mod tests {
 
     #[test]
     fn embedded_order_is_exact() {
-        for tab in ALL {
+        for tab in all() {
             let cl = tab.classical();
             assert_eq!(max_order_satisfied(&cl.b_hat, &cl, TOL), tab.embedded_order, "{}", tab.name);
             assert_eq!(max_order_satisfied(&cl.b_hat, &cl, FAIL), tab.embedded_order, "{}", tab.name);
@@ -375,7 +378,7 @@ mod tests {
 
     #[test]
     fn dense_order_at_interior_points() {
-        for tab in ALL {
+        for tab in all() {
             for theta in [0.2, 0.5, 0.7] {
                 let q = dense_order_satisfied(tab, theta, TOL);
                 assert!(q >= tab.dense_order, "{} at theta = {theta}: dense order {q} < {}", tab.name, tab.dense_order);
@@ -385,7 +388,7 @@ mod tests {
 
     #[test]
     fn dense_output_interpolates_the_step() {
-        for tab in ALL {
+        for tab in all() {
             let s = tab.stages();
             let mut w = vec![f64::NAN; s];
             tab.dense_weights(1.0, &mut w);
@@ -399,7 +402,7 @@ mod tests {
 
     #[test]
     fn nodes_and_gamma_sums_match_the_classical_form() {
-        for tab in ALL {
+        for tab in all() {
             let (da, dg) = row_sum_defects(tab);
             assert!(da < 1e-13 && dg < 1e-13, "{}: alpha defect {da:e}, gamma_sum defect {dg:e}", tab.name);
         }
@@ -407,7 +410,7 @@ mod tests {
 
     #[test]
     fn stiff_accuracy_flags() {
-        for tab in ALL {
+        for tab in all() {
             assert_eq!(is_stiffly_accurate(tab), tab.stiffly_accurate, "{}", tab.name);
             // Classical form: b_j = α_sj + γ_sj.
             let cl = tab.classical();
