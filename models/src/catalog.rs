@@ -123,6 +123,12 @@ const MODELS: &[Entry] = &[
         build: testset::pollution::build,
     },
     Entry {
+        name: "bruss",
+        summary: testset::bruss::SUMMARY,
+        specs: testset::bruss::specs,
+        build: testset::bruss::build,
+    },
+    Entry {
         name: "prothero-robinson",
         summary: testset::prothero_robinson::SUMMARY,
         specs: testset::prothero_robinson::specs,

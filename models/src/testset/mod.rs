@@ -6,6 +6,7 @@
 /// whose solution `sin t` is of size one.
 pub const ATOL_SCALE: f64 = 1e-4;
 
+pub mod bruss;
 pub mod hires;
 pub mod orego;
 pub mod pollution;
