@@ -20,9 +20,9 @@ use crate::band::{self, Band};
 use crate::problem::JacobianStructure;
 use crate::small_lu;
 
-/// The largest dimension of a dense iteration matrix a method will allocate (512 MB
+/// The largest dimension of a dense iteration matrix a method will allocate (134 MB
 /// per matrix): beyond it a problem must declare a banded structure.
-pub const MAX_DENSE_DIM: usize = 8192;
+pub const MAX_DENSE_DIM: usize = 4096;
 
 /// Refuses dense `n × n` matrices beyond [`MAX_DENSE_DIM`] before they are allocated
 /// (an allocation failure would abort the process).
