@@ -388,14 +388,6 @@ pub fn uniform(seed: u64, j: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-fn integer(set: &mut ParamSet, key: &str) -> Result<u64, ModelError> {
-    let v = set.number(key)?;
-    if v.fract() != 0.0 {
-        return Err(ModelError::InvalidValue { key: key.into(), reason: format!("{v}: must be an integer") });
-    }
-    Ok(v as u64)
-}
-
 /// Builds the chain from `--set` settings. Every block starts at rest behind the
 /// plate, `X_j = -u0 r_j` with `r_j` in `[0, 1)` from `seed`, so the first events
 /// start where the initial strain is largest.
@@ -403,7 +395,7 @@ fn integer(set: &mut ParamSet, key: &str) -> Result<u64, ModelError> {
 /// # Errors
 /// A bad value, with its key.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let n = integer(set, "n")? as usize;
+    let n = set.integer("n")? as usize;
     let exact = set.choice("contact")? == "exact";
     let p = ChainParams {
         n,
@@ -415,7 +407,7 @@ pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
         v_reg: set.number("v_reg")?,
     };
     let u0 = set.number("u0")?;
-    let seed = integer(set, "seed")?;
+    let seed = set.integer("seed")?;
     let t_end = set.number("t_end")?;
     let chain = Chain::new(p)?;
     let mut y0 = vec![0.0; 2 * n];

@@ -211,6 +211,19 @@ impl ParamSet {
         }
     }
 
+    /// A whole number (a count or a seed), given or default, in its range.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidValue`] if the value has a fractional part, or as
+    /// [`ParamSet::number`].
+    pub fn integer(&mut self, key: &str) -> Result<u64, ModelError> {
+        let v = self.number(key)?;
+        if v.fract() != 0.0 || v < 0.0 {
+            return Err(ModelError::InvalidValue { key: key.into(), reason: format!("{v}: must be an integer") });
+        }
+        Ok(v as u64)
+    }
+
     /// A choice, given or default (already checked against the allowed values).
     ///
     /// # Errors

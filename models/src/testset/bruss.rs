@@ -117,12 +117,9 @@ pub fn specs() -> Vec<ParamSpec> {
 /// [`ModelError::InvalidValue`] for a grid size that is not an integer in range or a
 /// bad end time.
 pub fn build(set: &mut ParamSet) -> Result<ModelInstance, ModelError> {
-    let n = set.number("n")?;
-    if n.fract() != 0.0 {
-        return Err(ModelError::InvalidValue { key: "n".into(), reason: format!("{n}: must be an integer") });
-    }
+    let n = set.integer("n")? as usize;
     let t_end = set.number("t_end")?;
-    let p = Bruss { n: n as usize };
+    let p = Bruss { n };
     let y0 = p.initial_state();
     let state_names = (1..=p.n).flat_map(|i| [format!("u{i}"), format!("v{i}")]).collect();
     Ok(ModelInstance {
