@@ -136,7 +136,10 @@ pub fn method_for(name: &str, model: &str, is_dae: bool) -> Result<&'static Meth
 
 /// Runs `method` on the model instance `inst` from its `t0` to its `t_end` with
 /// `opts`, sampling the dense output at `sample_times` (those outside the interval
-/// are skipped) and, if `sample_switches`, just after every switch.
+/// are skipped) and, if `sample_switches`, just after every switch. A model of
+/// several contacts keeps neither samples at switches nor the states after them
+/// (`ModelRun::switch_states` is empty): it records the switches' times, contacts
+/// and modes only, so that memory stays linear in its size.
 ///
 /// # Errors
 /// [`RunError::Setup`] before the first step (unknown method, explicit method on a
@@ -168,11 +171,19 @@ pub fn run_model_observed(
 ) -> Result<ModelRun, RunError> {
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     let info = method_for(method, inst.name, is_dae)?;
+    let one_contact = inst.problem.contact_count() == 1;
     opts.validate_for_state(&inst.y0).map_err(RunError::Setup)?;
     let (t0, t_end) = (inst.t0, inst.t_end);
     let start = Instant::now();
     let mut stepper = registry::build(info.name, inst.problem, t0, &inst.y0, opts.clone()).map_err(RunError::Setup)?;
-    let hopts = HybridOptions { sample_switches, ..HybridOptions::default() };
+    // A model of many contacts (the chain) switches thousands of times: a whole state
+    // per switch, in the samples or the switch records, would make memory grow with
+    // size times events, so such runs keep only the switch times and modes.
+    let hopts = HybridOptions {
+        sample_switches: sample_switches && one_contact,
+        switch_states: one_contact,
+        ..HybridOptions::default()
+    };
     let res = observe::run(&mut stepper, t_end, sample_times, &hopts, observer);
     let wall_s = start.elapsed().as_secs_f64();
     let (hr, observed) =

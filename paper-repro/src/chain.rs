@@ -1,10 +1,11 @@
 //! `paper-repro chain`: a run of the Burridge–Knopoff chain (`bk-chain`) and what
-//! users of the model look at first: the slip events (an event starts when a block
-//! breaks away while every block is stuck and ends when the last one sticks again),
-//! their sizes, and where and when the chain slipped.
+//! users of the model look at first: the slip events, their sizes, and where and when
+//! the chain slipped.
 //!
-//! Writes `events.csv` (one row per event: start, end, number of blocks that slipped,
-//! the first and last of them, and the moment, the summed slip `Σ_j ΔX_j`),
+//! An event is a cluster of slips connected in space and time: neighbouring blocks
+//! (or the same block) whose slip intervals overlap. Writes `events.csv` (one row per
+//! event: start, end, number of blocks that slipped, the first and last of them, and
+//! the moment, the summed slip `Σ_j ΔX_j`),
 //! `spacetime.png/.svg` (every slip interval of every block: block against time),
 //! `sizes.png/.svg` (the number of events per moment bin on log–log axes, the
 //! Gutenberg–Richter plot) and `manifest.json` (the settings, the work and the
@@ -24,7 +25,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 use stickslip_models::run::method_for;
 use stickslip_models::ContactMode;
-use stickslip_solvers::{registry, run_hybrid, HybridOptions, ModeSwitch, Trajectory};
+use stickslip_solvers::{registry, run_hybrid, HybridOptions, ModeSwitch};
 
 /// Segments of the run, for the progress bar.
 const SEGMENTS: usize = 100;
@@ -46,101 +47,119 @@ pub struct SlipEvent {
     pub moment: f64,
 }
 
-/// The slip events of a run from its switches and the states after them (block `j`
-/// at position `2 j`); `slipping0` are the blocks sliding at the start, `y0` the
-/// initial state, `y_end` the final one.
+/// One slip of one block: from breakaway to sticking again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slip {
+    /// The block.
+    pub block: usize,
+    /// Breakaway (or the start of the run).
+    pub start: f64,
+    /// Sticking again (`None`: still sliding at the end).
+    pub end: Option<f64>,
+    /// How far the block moved.
+    pub slip: f64,
+}
+
+/// Every slip of every block from the run's switches and `x_at`, the position of the
+/// switching block just after each switch (block `j` at state index `2 j`; it does not
+/// move while stuck); `slipping0` are the blocks sliding at the start, `y0` the
+/// initial and `y_end` the final state. In order of sticking (unfinished ones last).
 #[must_use]
-pub fn slip_events(
+pub fn slips(
     switches: &[ModeSwitch<ContactMode>],
-    states: &Trajectory,
+    x_at: &[f64],
     slipping0: &[usize],
     y0: &[f64],
     y_end: &[f64],
-) -> Vec<SlipEvent> {
-    let n = y0.len() / 2;
-    let mut slipping = vec![false; n];
-    let mut count = 0usize;
-    let mut events = Vec::new();
-    let mut involved = vec![false; n];
-    let mut start_state = y0.to_vec();
-    let mut start = 0.0;
-    let open = |involved: &mut Vec<bool>, blocks: &[usize]| {
-        involved.iter_mut().for_each(|b| *b = false);
-        for &j in blocks {
-            involved[j] = true;
-        }
-    };
-    let close = |start: f64, end: Option<f64>, involved: &[bool], a: &[f64], b: &[f64]| {
-        let list: Vec<usize> = (0..involved.len()).filter(|&j| involved[j]).collect();
-        SlipEvent {
-            start,
-            end,
-            blocks: list.len(),
-            first_block: list.first().copied().unwrap_or(0),
-            last_block: list.last().copied().unwrap_or(0),
-            moment: list.iter().map(|&j| b[2 * j] - a[2 * j]).sum(),
-        }
-    };
-    for &j in slipping0 {
-        slipping[j] = true;
-        count += 1;
-    }
-    if count > 0 {
-        open(&mut involved, slipping0);
-    }
-    for (k, s) in switches.iter().enumerate() {
-        let now = s.to != ContactMode::Stick;
-        if now == slipping[s.contact] {
-            continue;
-        }
-        slipping[s.contact] = now;
-        if now {
-            if count == 0 {
-                start = s.t;
-                start_state.copy_from_slice(states.state(k));
-                open(&mut involved, &[]);
-            }
-            involved[s.contact] = true;
-            count += 1;
-        } else {
-            count -= 1;
-            if count == 0 {
-                events.push(close(start, Some(s.t), &involved, &start_state, states.state(k)));
-            }
-        }
-    }
-    if count > 0 {
-        events.push(close(start, None, &involved, &start_state, y_end));
-    }
-    events
-}
-
-/// The slip intervals of every block, `(block, from, to)`.
-fn slip_intervals(
-    switches: &[ModeSwitch<ContactMode>],
-    slipping0: &[usize],
-    n: usize,
     t0: f64,
-    t_end: f64,
-) -> Vec<(usize, f64, f64)> {
-    let mut since: Vec<Option<f64>> = vec![None; n];
+) -> Vec<Slip> {
+    let n = y0.len() / 2;
+    let mut open: Vec<Option<(f64, f64)>> = vec![None; n];
     for &j in slipping0 {
-        since[j] = Some(t0);
+        open[j] = Some((t0, y0[2 * j]));
     }
     let mut out = Vec::new();
-    for s in switches {
-        let now = s.to != ContactMode::Stick;
-        match (since[s.contact], now) {
-            (None, true) => since[s.contact] = Some(s.t),
-            (Some(a), false) => {
-                out.push((s.contact, a, s.t));
-                since[s.contact] = None;
+    for (s, &x) in switches.iter().zip(x_at) {
+        let sliding = s.to != ContactMode::Stick;
+        match (open[s.contact], sliding) {
+            (None, true) => open[s.contact] = Some((s.t, x)),
+            (Some((start, x0)), false) => {
+                out.push(Slip { block: s.contact, start, end: Some(s.t), slip: x - x0 });
+                open[s.contact] = None;
             }
             _ => {}
         }
     }
-    out.extend((0..n).filter_map(|j| since[j].map(|a| (j, a, t_end))));
+    out.extend(
+        (0..n).filter_map(|j| open[j].map(|(start, x0)| Slip { block: j, start, end: None, slip: y_end[2 * j] - x0 })),
+    );
     out
+}
+
+fn find(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+/// The slip events: the clusters of slips connected in space and time (two slips
+/// belong to one event when their blocks are neighbours, or the same, and their
+/// intervals overlap or touch), so that separate ruptures at the same time in a long
+/// chain are separate events. In order of their start.
+#[must_use]
+pub fn slip_events(slips: &[Slip]) -> Vec<SlipEvent> {
+    let n_blocks = slips.iter().map(|s| s.block + 1).max().unwrap_or(0);
+    let mut by_block: Vec<Vec<usize>> = vec![Vec::new(); n_blocks];
+    for (i, s) in slips.iter().enumerate() {
+        by_block[s.block].push(i);
+    }
+    for list in &mut by_block {
+        list.sort_by(|&a, &b| slips[a].start.total_cmp(&slips[b].start));
+    }
+    let end = |i: usize| slips[i].end.unwrap_or(f64::INFINITY);
+    let mut parent: Vec<usize> = (0..slips.len()).collect();
+    for j in 0..n_blocks.saturating_sub(1) {
+        let (a, b) = (&by_block[j], &by_block[j + 1]);
+        let (mut p, mut q) = (0, 0);
+        while p < a.len() && q < b.len() {
+            let (x, y) = (a[p], b[q]);
+            if slips[x].start <= end(y) && slips[y].start <= end(x) {
+                let (rx, ry) = (find(&mut parent, x), find(&mut parent, y));
+                parent[rx] = ry;
+            }
+            if end(x) <= end(y) {
+                p += 1;
+            } else {
+                q += 1;
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+    for i in 0..slips.len() {
+        let r = find(&mut parent, i);
+        groups.entry(r).or_default().push(i);
+    }
+    let mut events: Vec<SlipEvent> = groups
+        .values()
+        .map(|members| {
+            let mut blocks: Vec<usize> = members.iter().map(|&i| slips[i].block).collect();
+            blocks.sort_unstable();
+            blocks.dedup();
+            let unfinished = members.iter().any(|&i| slips[i].end.is_none());
+            SlipEvent {
+                start: members.iter().map(|&i| slips[i].start).fold(f64::INFINITY, f64::min),
+                end: (!unfinished).then(|| members.iter().map(|&i| end(i)).fold(f64::NEG_INFINITY, f64::max)),
+                blocks: blocks.len(),
+                first_block: blocks[0],
+                last_block: blocks[blocks.len() - 1],
+                moment: members.iter().map(|&i| slips[i].slip).sum(),
+            }
+        })
+        .collect();
+    events.sort_by(|a, b| a.start.total_cmp(&b.start).then(a.first_block.cmp(&b.first_block)));
+    events
 }
 
 fn csv_bytes(events: &[SlipEvent]) -> Result<Vec<u8>, CliError> {
@@ -249,8 +268,10 @@ pub fn run(args: &ChainArgs) -> Result<(), CliError> {
     let slipping0: Vec<usize> = (0..n)
         .filter(|&k| !matches!(stepper.problem().contact_mode(k), ContactMode::Stick | ContactMode::Smooth))
         .collect();
+    // The states after the switches are kept one segment at a time: a whole state per
+    // switch for the whole run would grow with size times events.
     let hopts = HybridOptions { sample_switches: false, ..HybridOptions::default() };
-    let (mut switches, mut states) = (Vec::new(), Trajectory::new(y0.len()));
+    let (mut switches, mut x_at) = (Vec::new(), Vec::new());
     let mut event_evals = 0;
     let pb = progress();
     for k in 1..=SEGMENTS {
@@ -264,7 +285,7 @@ pub fn run(args: &ChainArgs) -> Result<(), CliError> {
         event_evals += run.event_evals;
         for (i, s) in run.switches.iter().enumerate() {
             switches.push(*s);
-            states.push(s.t, run.switch_states.state(i));
+            x_at.push(run.switch_states.state(i)[2 * s.contact]);
         }
         pb.inc(1);
         pb.set_message(format!("{} switches", switches.len()));
@@ -272,7 +293,8 @@ pub fn run(args: &ChainArgs) -> Result<(), CliError> {
     pb.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
     let y_end = stepper.y().to_vec();
-    let events = slip_events(&switches, &states, &slipping0, &y0, &y_end);
+    let all_slips = slips(&switches, &x_at, &slipping0, &y0, &y_end, t0);
+    let events = slip_events(&all_slips);
 
     let caption = format!(
         "n = {}, {}, rtol {}, t_end {}: {} switches, {} events",
@@ -284,8 +306,9 @@ pub fn run(args: &ChainArgs) -> Result<(), CliError> {
         events.len()
     );
     let mut space = Panel::new("block", "time");
-    space.series = slip_intervals(&switches, &slipping0, y0.len() / 2, t0, t_end)
-        .into_iter()
+    space.series = all_slips
+        .iter()
+        .map(|s| (s.block, s.start, s.end.unwrap_or(t_end)))
         .map(|(j, a, b)| Series {
             label: String::new(),
             points: vec![(j as f64, a), (j as f64, b.max(a + 1e-3 * (t_end - t0)))],
@@ -350,11 +373,12 @@ mod tests {
     use super::*;
     use ContactMode::{SlipPlus, Stick};
 
-    /// A hand-made record of three blocks: block 1 slips alone (event 0, slip 0.5),
-    /// then blocks 0 and 2 slip, overlapping, as one event (slip 0.25 + 0.75), then
-    /// block 1 again until the end (unfinished).
+    /// A hand-made record of three blocks: block 1 slips alone (slip 0.5), then blocks
+    /// 0 and 2 slip at overlapping times (0.25, 0.75) but are not neighbours, then
+    /// block 1 again until the end (unfinished); with a slip of block 1 between them,
+    /// 0, 1 and 2 are one event.
     #[test]
-    fn events_are_the_intervals_in_which_some_block_slips() {
+    fn events_are_slips_connected_in_space_and_time() {
         let sw = |t: f64, contact: usize, from, to| ModeSwitch { t, contact, from, to };
         let switches = [
             sw(1.0, 1, Stick, SlipPlus),
@@ -365,33 +389,31 @@ mod tests {
             sw(7.0, 2, SlipPlus, Stick),
             sw(9.0, 1, Stick, SlipPlus),
         ];
-        let x = [
-            [0.0, 0.0, 0.0],
-            [0.0, 0.5, 0.0],
-            [0.0, 0.5, 0.0],
-            [0.0, 0.5, 0.0],
-            [0.25, 0.5, 0.5],
-            [0.25, 0.5, 0.75],
-            [0.25, 0.5, 0.75],
-        ];
-        let mut states = Trajectory::new(6);
-        for (s, x) in switches.iter().zip(&x) {
-            states.push(s.t, &[x[0], 0.0, x[1], 0.0, x[2], 0.0]);
-        }
+        // The switching block's position just after each switch.
+        let x_at = [0.0, 0.5, 0.0, 0.0, 0.25, 0.75, 0.5];
         let y0 = [0.0; 6];
         let y_end = [0.25, 0.0, 0.9, 0.0, 0.75, 0.0];
-        let ev = slip_events(&switches, &states, &[], &y0, &y_end);
-        assert_eq!(ev.len(), 3);
+        let sl = slips(&switches, &x_at, &[], &y0, &y_end, 0.0);
+        assert_eq!(sl.len(), 4);
+        assert_eq!(sl[3], Slip { block: 1, start: 9.0, end: None, slip: 0.9 - 0.5 });
+        let ev = slip_events(&sl);
+        assert_eq!(ev.len(), 4, "{ev:?}");
         assert_eq!((ev[0].start, ev[0].end, ev[0].blocks, ev[0].moment), (1.0, Some(2.0), 1, 0.5));
+        // Blocks 0 and 2 overlap in time but are not neighbours: two events.
+        assert_eq!((ev[1].start, ev[1].end, ev[1].first_block, ev[1].moment), (5.0, Some(6.0), 0, 0.25));
+        assert_eq!((ev[2].start, ev[2].end, ev[2].first_block, ev[2].moment), (5.5, Some(7.0), 2, 0.75));
+        assert_eq!((ev[3].end, ev[3].blocks), (None, 1));
+        assert!((ev[3].moment - 0.4).abs() < 1e-15);
+        // A slip of block 1 overlapping both joins them into one event of three blocks.
+        let mut joined = sl.clone();
+        joined.push(Slip { block: 1, start: 5.8, end: Some(5.9), slip: 0.1 });
+        let ev = slip_events(&joined);
+        assert_eq!(ev.len(), 3, "{ev:?}");
         assert_eq!(
             (ev[1].start, ev[1].end, ev[1].blocks, ev[1].first_block, ev[1].last_block),
-            (5.0, Some(7.0), 2, 0, 2)
+            (5.0, Some(7.0), 3, 0, 2)
         );
-        assert!((ev[1].moment - 1.0).abs() < 1e-15);
-        assert_eq!((ev[2].end, ev[2].blocks), (None, 1));
-        assert!((ev[2].moment - 0.4).abs() < 1e-15);
-        let iv = slip_intervals(&switches, &[], 3, 0.0, 10.0);
-        assert_eq!(iv, [(1, 1.0, 2.0), (0, 5.0, 6.0), (2, 5.5, 7.0), (1, 9.0, 10.0)]);
+        assert!((ev[1].moment - 1.1).abs() < 1e-15);
         let h = size_histogram(&ev);
         assert_eq!(h.iter().map(|p| p.1).sum::<f64>(), 3.0);
     }

@@ -880,9 +880,9 @@ fn orbit_map_shards_merge_to_the_unsharded_map() {
 }
 
 /// `chain` writes its events, plots and manifest; the events are consistent with
-/// the switches the manifest counts (every event has at least one block, starts
-/// before it ends, and the events are in time order). Bad sizes are refused before
-/// anything is written.
+/// the switches the manifest counts (every event has at least one block and a
+/// switch, starts before it ends, and the events are in order of their start). Bad
+/// sizes are refused before anything is written.
 #[test]
 fn chain_writes_events_plots_and_a_manifest() {
     let dir = scratch("chain");
@@ -900,9 +900,9 @@ fn chain_writes_events_plots_and_a_manifest() {
     let rows: Vec<Vec<f64>> =
         lines.map(|l| l.split(',').map(|c| c.parse::<f64>().unwrap_or(f64::INFINITY)).collect()).collect();
     assert_eq!(rows.len() as u64, m["events"].as_u64().unwrap());
-    assert!(rows.len() >= 5 && m["switches"].as_u64().unwrap() >= 2 * rows.len() as u64 - 1, "{m}");
+    assert!(rows.len() >= 5 && m["switches"].as_u64().unwrap() >= rows.len() as u64, "{m}");
     for w in rows.windows(2) {
-        assert!(w[0][1] <= w[0][2] && w[0][2] <= w[1][1], "{w:?}");
+        assert!(w[0][1] <= w[0][2] && w[0][1] <= w[1][1], "{w:?}");
     }
     assert!(rows.iter().all(|r| r[3] >= 1.0 && r[3] <= 8.0 && r[4] <= r[5]));
     let _ = std::fs::remove_dir_all(&dir);

@@ -98,11 +98,15 @@ pub struct HybridOptions {
     pub events: EventOptions,
     /// Also record the state just after every switch in the samples.
     pub sample_switches: bool,
+    /// Record the state just after every switch ([`HybridRun::switch_states`]); a
+    /// system of many contacts switches often and each record is a whole state, so
+    /// such runs may leave it off (memory then stays linear in the size).
+    pub switch_states: bool,
 }
 
 impl Default for HybridOptions {
     fn default() -> Self {
-        Self { events: EventOptions::default(), sample_switches: true }
+        Self { events: EventOptions::default(), sample_switches: true, switch_states: true }
     }
 }
 
@@ -117,7 +121,8 @@ pub struct HybridRun<M> {
     /// switch of the contact of the first guard that fired, with `from == to`).
     pub switches: Vec<ModeSwitch<M>>,
     /// The state just after each switch (projected onto the new mode), in the order
-    /// of `switches` (repeated for contacts that switched at the same event).
+    /// of `switches` (repeated for contacts that switched at the same event); empty
+    /// unless [`HybridOptions::switch_states`].
     pub switch_states: Trajectory,
     /// Time reached (`t_end`, or earlier if a transition stopped the run).
     pub t_final: f64,
@@ -246,8 +251,10 @@ where
                         let to = if contacts > 1 { stepper.problem().contact_mode(first_contact) } else { to };
                         run.switches.push(ModeSwitch { t, contact: first_contact, from, to });
                     }
-                    for _ in before..run.switches.len() {
-                        run.switch_states.push(t, &y);
+                    if opts.switch_states {
+                        for _ in before..run.switches.len() {
+                            run.switch_states.push(t, &y);
+                        }
                     }
                     stepper.reinit(t, &y)?;
                     stepper.set_stop_time(Some(t_end));
