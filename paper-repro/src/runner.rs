@@ -70,11 +70,16 @@ impl From<RunError> for CliError {
     }
 }
 
+/// The most sampled values a run may keep (samples times state size: 2 GB): a large
+/// model sampled densely would otherwise run out of memory part way.
+pub const MAX_SAMPLE_VALUES: usize = 1 << 28;
+
 /// Runs `method` on `inst` to its end time with `opts`, sampling on `grid`.
 ///
 /// # Errors
-/// Bad input (unknown method, explicit method on a DAE, invalid options: exit 2)
-/// or a solver failure ([`CliError::Solver`], exit 1).
+/// Bad input (unknown method, explicit method on a DAE, invalid options, more than
+/// [`MAX_SAMPLE_VALUES`] sampled values: exit 2) or a solver failure
+/// ([`CliError::Solver`], exit 1).
 pub fn run(
     inst: ModelInstance,
     method: &str,
@@ -83,6 +88,15 @@ pub fn run(
     sample_switches: bool,
 ) -> Result<ModelRun, CliError> {
     let times = grid.times(inst.t0, inst.t_end)?;
+    let dim = inst.y0.len();
+    if times.len().saturating_mul(dim) > MAX_SAMPLE_VALUES {
+        return Err(bad(format!(
+            "{} samples of {dim} components would keep {:.1e} values, more than {MAX_SAMPLE_VALUES:.1e}; ask for fewer samples",
+            times.len(),
+            times.len() as f64 * dim as f64,
+            MAX_SAMPLE_VALUES = MAX_SAMPLE_VALUES as f64
+        )));
+    }
     Ok(run_model(inst, method, opts, &times, sample_switches)?)
 }
 

@@ -939,3 +939,14 @@ fn simulate_bk_chain_names_the_contact_of_every_event() {
     let work = e["work_in"].as_f64().unwrap();
     assert!(e["residual"].as_f64().unwrap().abs() <= 1e-8 * work.abs(), "{e}");
 }
+
+/// A large model sampled densely is refused before the run (it would run out of
+/// memory part way): 200 000 unknowns times 100 000 samples.
+#[test]
+fn too_many_sampled_values_are_refused() {
+    let err = assert_error(
+        &["simulate", "--model", "bk-chain", "--method", "rodas5p", "--set", "n=100000", "--samples", "100000"],
+        2,
+    );
+    assert!(err.contains("samples"), "{err}");
+}
