@@ -109,3 +109,97 @@ fn stuck_blocks_have_zero_velocity_exactly() {
         assert!(checked > 100, "{method}: {checked}");
     }
 }
+
+/// The chain with its Jacobian declared dense instead of banded: everything else is
+/// the chain's own.
+#[derive(Clone)]
+struct DenseChain(Chain);
+
+impl stickslip_solvers::OdeProblem for DenseChain {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy);
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut stickslip_solvers::DenseMatrix) -> bool {
+        self.0.jacobian(t, y, jac)
+    }
+    fn time_derivative(&self, t: f64, y: &[f64], out: &mut [f64]) -> bool {
+        self.0.time_derivative(t, y, out)
+    }
+}
+
+impl stickslip_solvers::EventSet for DenseChain {
+    fn event_count(&self) -> usize {
+        self.0.event_count()
+    }
+    fn eval_events(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.0.eval_events(t, y, g);
+    }
+    fn direction(&self, i: usize) -> stickslip_solvers::Direction {
+        self.0.direction(i)
+    }
+    fn event_contact(&self, i: usize) -> usize {
+        self.0.event_contact(i)
+    }
+}
+
+impl HybridSystem for DenseChain {
+    type Mode = ContactMode;
+    fn mode(&self) -> ContactMode {
+        self.0.mode()
+    }
+    fn contact_count(&self) -> usize {
+        self.0.contact_count()
+    }
+    fn contact_mode(&self, k: usize) -> ContactMode {
+        self.0.contact_mode(k)
+    }
+    fn initialize(&mut self, t: f64, y: &mut [f64]) -> stickslip_solvers::Result<()> {
+        self.0.initialize(t, y)
+    }
+    fn transition(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        fired: &[usize],
+    ) -> stickslip_solvers::Result<stickslip_solvers::Transition<ContactMode>> {
+        self.0.transition(t, y, fired)
+    }
+}
+
+/// Banded and dense linear algebra give the same exact stick–slip trajectory on 50
+/// blocks through the first avalanche (to t = 150; about 400 switches after the first
+/// breakaways near t = 100): the same switch sequence (contact, from, to), and switch
+/// times and final state within 1e-10 relative. Expected value: the dense run of the
+/// same method. Why not 1e-12: the two factorisations pivot in different orders, so
+/// they differ at rounding level, and a velocity-weakening slip amplifies a
+/// perturbation (negative damping while it slides) through hundreds of switches.
+/// Measured: rodas5p 2.3e-11 in the switch times, bdf 6.9e-12 in the final state,
+/// radau5 1.8e-13. A wrong band path would change the switch sequence or differ at
+/// the solver's tolerance (1e-8).
+#[test]
+fn banded_and_dense_give_the_same_chain_trajectory() {
+    let n = 50;
+    let chain = Chain::new(params(n, 0.01)).unwrap();
+    let y0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { -0.002 * uniform(9, (i / 2) as u64) } else { 0.0 }).collect();
+    for method in ["rodas5p", "bdf", "radau5"] {
+        let banded = solve(method, &chain, &y0, 1e-8, 150.0, &[150.0]);
+        let dense = solve(method, &DenseChain(chain.clone()), &y0, 1e-8, 150.0, &[150.0]);
+        assert!(banded.switches.len() >= 10, "{method}: {} switches", banded.switches.len());
+        assert_eq!(banded.switches.len(), dense.switches.len(), "{method}");
+        let mut worst_t = 0.0_f64;
+        for (a, b) in banded.switches.iter().zip(&dense.switches) {
+            assert_eq!((a.contact, a.from, a.to), (b.contact, b.from, b.to), "{method}");
+            worst_t = worst_t.max((a.t - b.t).abs() / a.t);
+        }
+        eprintln!("{method}: switch times differ by up to {worst_t:.2e} relative");
+        assert!(worst_t <= 1e-10, "{method}: switch times differ by {worst_t:e}");
+        let (yb, yd) = (banded.samples.state(0), dense.samples.state(0));
+        let scale = yd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let gap = yb.iter().zip(yd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        eprintln!("{method}: {} switches, final states differ by {gap:.2e} (scale {scale:.2})", banded.switches.len());
+        assert!(gap <= 1e-10 * scale, "{method}: final states differ by {gap:e}");
+    }
+}
