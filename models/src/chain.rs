@@ -112,12 +112,13 @@ impl Chain {
         self.coupling(y, j) + (self.p.nu * t - y[2 * j])
     }
 
-    /// The friction force on block `j` in its mode, and its derivative in `W_j`.
-    fn friction(&self, t: f64, y: &[f64], j: usize) -> (f64, f64) {
+    /// The friction force on block `j` in its mode at holding force `g` (the callers
+    /// have it already), and its derivative in `W_j`.
+    fn friction(&self, y: &[f64], j: usize, g: f64) -> (f64, f64) {
         let w = y[2 * j + 1];
         match self.modes[j] {
             ContactMode::Smooth => self.contact.law.smooth(w, self.p.v_reg),
-            mode => self.contact.force(mode, w, self.holding_force(t, y, j)),
+            mode => self.contact.force(mode, w, g),
         }
     }
 
@@ -154,7 +155,8 @@ impl OdeProblem for Chain {
                 dy[2 * j + 1] = 0.0;
             } else {
                 dy[2 * j] = y[2 * j + 1];
-                dy[2 * j + 1] = self.holding_force(t, y, j) - self.friction(t, y, j).0;
+                let g = self.holding_force(t, y, j);
+                dy[2 * j + 1] = g - self.friction(y, j, g).0;
             }
         }
     }
@@ -202,7 +204,7 @@ impl Chain {
             let neighbours = usize::from(j > 0) + usize::from(j + 1 < n);
             if keep(j) {
                 jac[(w, x)] = -self.p.l2 * neighbours as f64 - 1.0;
-                jac[(w, w)] = -self.friction(t, y, j).1;
+                jac[(w, w)] = -self.friction(y, j, self.holding_force(t, y, j)).1;
             }
             for k in [j.wrapping_sub(1), j + 1] {
                 if k < n && keep(k) {
@@ -326,7 +328,7 @@ impl EnergyAccount for Chain {
         for j in 0..self.p.n {
             input += self.p.nu * (self.p.nu * t - y[2 * j]);
             if !self.stuck(j) {
-                dissipated += self.friction(t, y, j).0 * y[2 * j + 1];
+                dissipated += self.friction(y, j, self.holding_force(t, y, j)).0 * y[2 * j + 1];
             }
         }
         Power { input, dissipated }

@@ -1,6 +1,7 @@
 //! Finite-difference Jacobian and time derivative, used when a problem supplies
 //! no analytic ones. Increments follow Hairer's RADAU5: `sqrt(u * max(1e-5, |y_j|))`.
 
+use crate::band::Band;
 use crate::error::{Result, SolverError};
 use crate::linalg::DenseMatrix;
 use crate::problem::OdeProblem;
@@ -63,16 +64,22 @@ pub fn jacobian<P: OdeProblem + ?Sized>(
 /// ([`DenseMatrix::outside_band`]), `Ok` if it fitted.
 ///
 /// # Errors
-/// [`SolverError::InvalidProblem`] naming the entry and the time.
+/// [`SolverError::InvalidProblem`] naming the entry and the time ([`band_error`]).
 pub fn check_band(jac: &mut DenseMatrix, t: f64) -> Result<()> {
     match (jac.outside_band(), jac.band()) {
-        (Some((i, j)), Some(b)) => Err(SolverError::InvalidProblem(format!(
-            "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside the band it declares \
-             ({} below, {} above the diagonal)",
-            b.lower, b.upper
-        ))),
+        (Some(entry), Some(band)) => Err(band_error(entry, band, t)),
         _ => Ok(()),
     }
+}
+
+/// The error for a Jacobian entry `(i, j)` outside its declared `band` at `t`.
+#[must_use]
+pub fn band_error((i, j): (usize, usize), band: Band, t: f64) -> SolverError {
+    SolverError::InvalidProblem(format!(
+        "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside the band it declares \
+         ({} below, {} above the diagonal)",
+        band.lower, band.upper
+    ))
 }
 
 /// Fills `dfdt` with `∂f/∂t` at `(t, y)`: analytic if available, otherwise a forward

@@ -826,9 +826,7 @@ fn newton_error(failure: Failure, t: f64) -> SolverError {
         Failure::Singular => SolverError::SingularMatrix { t },
         Failure::NonFinite => SolverError::NonFinite { t },
         Failure::Diverged => SolverError::NewtonDivergence { t },
-        Failure::OutsideBand(i, j) => SolverError::InvalidProblem(format!(
-            "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside its declared band"
-        )),
+        Failure::OutsideBand(entry, band) => crate::fd::band_error(entry, band, t),
     }
 }
 

@@ -64,7 +64,7 @@ pub(super) enum Failure {
     NonFinite,
     /// The Jacobian has a nonzero at this entry, outside the band its problem
     /// declares: not a convergence failure, the run ends.
-    OutsideBand(usize, usize),
+    OutsideBand((usize, usize), crate::band::Band),
 }
 
 impl<P: OdeProblem> Bdf<P> {
@@ -103,8 +103,8 @@ impl<P: OdeProblem> Bdf<P> {
                         &mut self.tmp2,
                         &mut self.stats,
                     );
-                    if let Some((i, j)) = self.jac.outside_band() {
-                        return Err(Failure::OutsideBand(i, j));
+                    if let (Some(entry), Some(band)) = (self.jac.outside_band(), self.jac.band()) {
+                        return Err(Failure::OutsideBand(entry, band));
                     }
                     self.jac_valid = true;
                     self.steps_at_jac = self.nst;
