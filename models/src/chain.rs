@@ -464,8 +464,8 @@ mod tests {
             let mut integ = DenseMatrix::zeros(2 * n, 2 * n);
             assert!(c.flow_jacobian(t, &y, &mut flow) && c.jacobian(t, &y, &mut integ));
             // The Jacobian fits the band the chain declares.
-            let mut banded = DenseMatrix::with_structure(2 * n, c.jacobian_structure());
-            assert!(banded.band().is_some() && c.jacobian(t, &y, &mut banded) && banded.outside_band().is_none());
+            let mut banded = DenseMatrix::with_structure(2 * n, &c.jacobian_structure());
+            assert!(banded.band().is_some() && c.jacobian(t, &y, &mut banded) && banded.outside_structure().is_none());
             for col in 0..2 * n {
                 let h = 1e-7;
                 let (mut yp, mut ym) = (y.clone(), y.clone());

@@ -1,9 +1,8 @@
 //! Finite-difference Jacobian and time derivative, used when a problem supplies
 //! no analytic ones. Increments follow Hairer's RADAU5: `sqrt(u * max(1e-5, |y_j|))`.
 
-use crate::band::Band;
 use crate::error::{Result, SolverError};
-use crate::linalg::DenseMatrix;
+use crate::linalg::{DenseMatrix, Storage};
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
 
@@ -28,57 +27,76 @@ pub fn jacobian<P: OdeProblem + ?Sized>(
     ywork.copy_from_slice(y);
     let n = y.len();
     let delta = |j: usize| (f64::EPSILON * y[j].abs().max(1e-5)).sqrt();
-    let Some(band) = jac.band() else {
-        for j in 0..n {
-            ywork[j] = y[j] + delta(j);
-            problem.rhs(t, ywork, work);
-            stats.rhs_evals += 1;
-            let inv = 1.0 / (ywork[j] - y[j]);
-            for (i, c) in jac.col_mut(j).iter_mut().enumerate() {
-                *c = (work[i] - f0[i]) * inv;
+    // Columns that share no row are perturbed together, one RHS call per group
+    // instead of per column (Curtis, Powell and Reid 1974): for a band, columns
+    // `lower + upper + 1` apart; for a pattern, its colouring.
+    match jac.storage().clone() {
+        Storage::Dense => {
+            for j in 0..n {
+                ywork[j] = y[j] + delta(j);
+                problem.rhs(t, ywork, work);
+                stats.rhs_evals += 1;
+                let inv = 1.0 / (ywork[j] - y[j]);
+                for (i, c) in jac.col_mut(j).iter_mut().enumerate() {
+                    *c = (work[i] - f0[i]) * inv;
+                }
+                ywork[j] = y[j];
             }
-            ywork[j] = y[j];
         }
-        return;
-    };
-    // Columns `width` apart share no row of a band matrix: perturb them together,
-    // one RHS call per group instead of per column (Curtis, Powell and Reid 1974).
-    let width = band.lower + band.upper + 1;
-    for group in 0..width.min(n) {
-        for j in (group..n).step_by(width) {
-            ywork[j] = y[j] + delta(j);
-        }
-        problem.rhs(t, ywork, work);
-        stats.rhs_evals += 1;
-        for j in (group..n).step_by(width) {
-            let inv = 1.0 / (ywork[j] - y[j]);
-            for i in band.rows(j, n) {
-                jac[(i, j)] = (work[i] - f0[i]) * inv;
+        Storage::Band(band) => {
+            let width = band.lower + band.upper + 1;
+            for group in 0..width.min(n) {
+                for j in (group..n).step_by(width) {
+                    ywork[j] = y[j] + delta(j);
+                }
+                problem.rhs(t, ywork, work);
+                stats.rhs_evals += 1;
+                for j in (group..n).step_by(width) {
+                    let inv = 1.0 / (ywork[j] - y[j]);
+                    for i in band.rows(j, n) {
+                        jac[(i, j)] = (work[i] - f0[i]) * inv;
+                    }
+                    ywork[j] = y[j];
+                }
             }
-            ywork[j] = y[j];
+        }
+        Storage::Sparse(pattern) => {
+            for group in pattern.column_groups() {
+                for &j in group {
+                    ywork[j] = y[j] + delta(j);
+                }
+                problem.rhs(t, ywork, work);
+                stats.rhs_evals += 1;
+                for &j in group {
+                    let inv = 1.0 / (ywork[j] - y[j]);
+                    for (c, &i) in jac.col_mut(j).iter_mut().zip(pattern.rows(j)) {
+                        *c = (work[i] - f0[i]) * inv;
+                    }
+                    ywork[j] = y[j];
+                }
+            }
         }
     }
 }
 
-/// The typed error for a Jacobian that wrote outside the band its problem declares
-/// ([`DenseMatrix::outside_band`]), `Ok` if it fitted.
+/// The typed error for a Jacobian that wrote outside the structure its problem
+/// declares ([`DenseMatrix::outside_structure`]), `Ok` if it fitted.
 ///
 /// # Errors
-/// [`SolverError::InvalidProblem`] naming the entry and the time ([`band_error`]).
-pub fn check_band(jac: &mut DenseMatrix, t: f64) -> Result<()> {
-    match (jac.outside_band(), jac.band()) {
-        (Some(entry), Some(band)) => Err(band_error(entry, band, t)),
-        _ => Ok(()),
+/// [`SolverError::InvalidProblem`] naming the entry and the time ([`structure_error`]).
+pub fn check_fits(jac: &mut DenseMatrix, t: f64) -> Result<()> {
+    match jac.outside_structure() {
+        Some(entry) => Err(structure_error(entry, jac.storage(), t)),
+        None => Ok(()),
     }
 }
 
-/// The error for a Jacobian entry `(i, j)` outside its declared `band` at `t`.
+/// The error for a Jacobian entry `(i, j)` outside its declared `storage` at `t`.
 #[must_use]
-pub fn band_error((i, j): (usize, usize), band: Band, t: f64) -> SolverError {
+pub fn structure_error((i, j): (usize, usize), storage: &Storage, t: f64) -> SolverError {
     SolverError::InvalidProblem(format!(
-        "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside the band it declares \
-         ({} below, {} above the diagonal)",
-        band.lower, band.upper
+        "the Jacobian at t = {t:e} has a nonzero at ({i}, {j}), outside the {} it declares",
+        storage.describe()
     ))
 }
 
@@ -181,7 +199,7 @@ mod tests {
         let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
         let mut f0 = vec![0.0; n];
         p.rhs(0.0, &y, &mut f0);
-        let mut jac = DenseMatrix::with_structure(n, p.jacobian_structure());
+        let mut jac = DenseMatrix::with_structure(n, &p.jacobian_structure());
         let mut stats = Stats::default();
         jacobian(&p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
         assert_eq!(stats.rhs_evals, 4);
@@ -201,9 +219,63 @@ mod tests {
                 assert!((jac[(i, j)] - exact).abs() < 1e-6, "({i},{j}): {} vs {exact}", jac[(i, j)]);
             }
         }
-        assert!(check_band(&mut jac, 0.0).is_ok());
+        assert!(check_fits(&mut jac, 0.0).is_ok());
         jac[(0, 5)] = 1.0;
-        assert!(matches!(check_band(&mut jac, 0.0), Err(SolverError::InvalidProblem(_))));
-        assert!(check_band(&mut jac, 0.0).is_ok(), "reported once");
+        assert!(matches!(check_fits(&mut jac, 0.0), Err(SolverError::InvalidProblem(_))));
+        assert!(check_fits(&mut jac, 0.0).is_ok(), "reported once");
+    }
+
+    /// A ring no narrow band holds: `f_i = y_i^2 + y_{i-1} y_i + sin(y_{i+1})`,
+    /// indices mod `n`.
+    struct Ring(std::sync::Arc<crate::sparse::SparsityPattern>);
+    impl OdeProblem for Ring {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let n = y.len();
+            for i in 0..n {
+                dy[i] = y[i] * y[i] + y[(i + n - 1) % n] * y[i] + y[(i + 1) % n].sin();
+            }
+        }
+        fn jacobian_structure(&self) -> crate::problem::JacobianStructure {
+            crate::problem::JacobianStructure::Sparse(self.0.clone())
+        }
+    }
+
+    /// Grouped differences on sparse storage agree with the exact Jacobian
+    /// (differentiated by hand) in every entry, with one RHS call per colour of the
+    /// pattern: 3 for a ring of 12 (columns within distance 2 share a row), against
+    /// 12 column by column and the full 12 for a band holding the ring's corners.
+    #[test]
+    fn coloured_differences_match_the_exact_sparse_jacobian() {
+        let n = 12;
+        let entries = (0..n).flat_map(|i| [(i, (i + n - 1) % n), (i, (i + 1) % n)]);
+        let p = Ring(std::sync::Arc::new(crate::sparse::SparsityPattern::new(n, entries).unwrap()));
+        let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
+        let mut f0 = vec![0.0; n];
+        p.rhs(0.0, &y, &mut f0);
+        let mut jac = DenseMatrix::with_structure(n, &p.jacobian_structure());
+        let mut stats = Stats::default();
+        jacobian(&p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
+        assert_eq!(stats.rhs_evals, 3);
+        for i in 0..n {
+            for j in 0..n {
+                let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+                let exact = if j == i {
+                    2.0 * y[i] + y[prev]
+                } else if j == prev {
+                    y[i]
+                } else if j == next {
+                    y[next].cos()
+                } else {
+                    0.0
+                };
+                assert!((jac[(i, j)] - exact).abs() < 1e-6, "({i},{j}): {} vs {exact}", jac[(i, j)]);
+            }
+        }
+        assert!(check_fits(&mut jac, 0.0).is_ok());
+        jac[(0, 6)] = 1.0;
+        assert!(matches!(check_fits(&mut jac, 0.0), Err(SolverError::InvalidProblem(m)) if m.contains("pattern")));
     }
 }

@@ -1,15 +1,19 @@
-//! Dense and banded matrices and a reusable LU factorisation.
+//! Dense, banded and sparse matrices and a reusable LU factorisation.
 //!
 //! The matrix type is a plain column-major buffer so that problem code does not
 //! depend on a linear-algebra crate. It is stored dense or, for a problem that
-//! declares a banded Jacobian ([`crate::problem::JacobianStructure`]), in LAPACK's
-//! band layout ([`crate::band`]); problems write entries by index either way, so
-//! the same Jacobian code fills both. A write outside the band is not lost silently:
-//! it is recorded ([`DenseMatrix::outside_band`]) and the method stops with a typed
-//! error. The factorisation is a partial-pivoting LU
-//! on buffers allocated once, so that refactorising in the step loop allocates
-//! nothing: faer's above [`SMALL_SOLVE`] unknowns, a direct one in the same
-//! layout (`small_lu`) below, where faer's set-up costs more than the arithmetic.
+//! declares a structure ([`crate::problem::JacobianStructure`]), in LAPACK's band
+//! layout ([`crate::band`]) or as the values of a sparsity pattern
+//! ([`crate::sparse`]); problems write entries by index either way, so the same
+//! Jacobian code fills all three. A write outside the structure is not lost
+//! silently: it is recorded ([`DenseMatrix::outside_structure`]) and the method
+//! stops with a typed error. The factorisation is a partial-pivoting LU on buffers
+//! allocated once, so that refactorising in the step loop allocates nothing: faer's
+//! dense LU above [`SMALL_SOLVE`] unknowns, a direct one in the same layout
+//! (`small_lu`) below, where faer's set-up costs more than the arithmetic; the band
+//! LU of [`crate::band`]; faer's sparse LU ([`crate::sparse`]).
+
+use std::sync::Arc;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
@@ -17,11 +21,13 @@ use faer::{MatMut, MatRef, Par};
 use std::ops::{Index, IndexMut};
 
 use crate::band::{self, Band};
-use crate::problem::JacobianStructure;
+use crate::options::LinearSolver;
+use crate::problem::{JacobianStructure, MassMatrix, OdeProblem};
 use crate::small_lu;
+use crate::sparse::{SparseLu, SparsityPattern};
 
 /// The largest dimension of a dense iteration matrix a method will allocate (134 MB
-/// per matrix): beyond it a problem must declare a banded structure.
+/// per matrix): beyond it a problem must declare a banded or sparse structure.
 pub const MAX_DENSE_DIM: usize = 4096;
 
 /// Refuses dense `n × n` matrices beyond [`MAX_DENSE_DIM`] before they are allocated
@@ -33,23 +39,135 @@ pub fn check_dense_size(n: usize, who: &str) -> crate::Result<()> {
     if n > MAX_DENSE_DIM {
         return Err(crate::SolverError::InvalidProblem(format!(
             "{who} would hold dense {n} x {n} matrices ({:.0} MB each); the limit is {MAX_DENSE_DIM} unknowns \
-             (declare a banded Jacobian structure for larger problems)",
+             (declare a banded or sparse Jacobian structure for larger problems)",
             (n as f64).powi(2) * 8.0 / 1e6
         )));
     }
     Ok(())
 }
 
-/// A matrix stored column by column, dense or (square only) banded.
+/// How an `n × n` matrix is stored: every entry, a band, or a sparsity pattern.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Storage {
+    /// Column-major, every entry.
+    #[default]
+    Dense,
+    /// LAPACK's band layout ([`crate::band`]).
+    Band(Band),
+    /// The values of a pattern, column by column ([`crate::sparse`]).
+    Sparse(Arc<SparsityPattern>),
+}
+
+impl Storage {
+    /// The storage a method uses for a problem of dimension `n` declaring
+    /// `structure`, when the caller asks for `solver`: the declared structure
+    /// (`Auto`), or converted (a band as a pattern, a pattern's bandwidth as a band,
+    /// anything as dense). A band so wide that it would hold more than the dense
+    /// matrix is stored dense.
+    #[must_use]
+    pub fn resolve(structure: &JacobianStructure, solver: LinearSolver, n: usize) -> Self {
+        let band = |b: Band| if 2 * b.lower + b.upper < n { Self::Band(b) } else { Self::Dense };
+        match (solver, structure) {
+            (LinearSolver::Dense, _) | (LinearSolver::Auto | LinearSolver::Banded, JacobianStructure::Dense) => {
+                Self::Dense
+            }
+            (LinearSolver::Auto | LinearSolver::Banded, &JacobianStructure::Banded { lower, upper }) => {
+                band(Band { lower, upper })
+            }
+            (LinearSolver::Banded, JacobianStructure::Sparse(p)) => band(p.bandwidth()),
+            (LinearSolver::Auto | LinearSolver::Sparse, JacobianStructure::Sparse(p)) => Self::Sparse(p.clone()),
+            (LinearSolver::Sparse, &JacobianStructure::Banded { lower, upper }) => {
+                Self::Sparse(Arc::new(SparsityPattern::from_band(n, Band { lower, upper })))
+            }
+            (LinearSolver::Sparse, JacobianStructure::Dense) => {
+                Self::Sparse(Arc::new(SparsityPattern::from_band(n, Band { lower: n, upper: n })))
+            }
+        }
+    }
+
+    /// The storage for `problem` with `solver`, checked: a declared pattern of the
+    /// problem's dimension, a dense matrix within [`MAX_DENSE_DIM`], a dense mass
+    /// matrix inside the structure (the iteration matrix `αM - J` is stored in it).
+    ///
+    /// # Errors
+    /// [`crate::SolverError::InvalidProblem`] naming what does not fit.
+    pub fn for_problem<P: OdeProblem + ?Sized>(problem: &P, solver: LinearSolver, who: &str) -> crate::Result<Self> {
+        let n = problem.dim();
+        let structure = problem.jacobian_structure();
+        if let JacobianStructure::Sparse(p) = &structure {
+            if p.dim() != n {
+                return Err(crate::SolverError::InvalidProblem(format!(
+                    "the declared sparsity pattern is {0} x {0} for a problem of dimension {n}",
+                    p.dim()
+                )));
+            }
+        }
+        let storage = Self::resolve(&structure, solver, n);
+        if storage == Self::Dense {
+            check_dense_size(n, who)?;
+        }
+        // (A dense mass matrix of the wrong size is the method's own error to report.)
+        if let (false, MassMatrix::Dense(m)) = (storage == Self::Dense, problem.mass()) {
+            if m.nrows() != n || m.ncols() != n {
+                return Ok(storage);
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    if m[(i, j)] != 0.0 && storage.offset(n, i, j).is_none() {
+                        return Err(crate::SolverError::InvalidProblem(format!(
+                            "the mass matrix has a nonzero at ({i}, {j}), outside the Jacobian's declared {}",
+                            storage.describe()
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(storage)
+    }
+
+    /// The number of values stored for an `n × n` matrix.
+    #[must_use]
+    pub fn len(&self, n: usize) -> usize {
+        match self {
+            Self::Dense => n * n,
+            Self::Band(b) => n * b.column_len(),
+            Self::Sparse(p) => p.nnz(),
+        }
+    }
+
+    /// Where entry `(i, j)` of an `n × n` matrix is stored, `None` outside the
+    /// structure.
+    #[inline]
+    #[must_use]
+    pub fn offset(&self, n: usize, i: usize, j: usize) -> Option<usize> {
+        match self {
+            Self::Dense => Some(j * n + i),
+            Self::Band(b) => b.offset(i, j),
+            Self::Sparse(p) => p.offset(i, j),
+        }
+    }
+
+    /// The structure in words, for error messages.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Dense => "dense storage".to_string(),
+            Self::Band(b) => format!("band ({} below, {} above the diagonal)", b.lower, b.upper),
+            Self::Sparse(p) => format!("sparsity pattern ({} entries)", p.nnz()),
+        }
+    }
+}
+
+/// A matrix stored column by column: dense, or (square only) banded or sparse.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DenseMatrix {
     nrows: usize,
     ncols: usize,
     data: Vec<f64>,
-    band: Option<Band>,
-    /// Target of writes outside the band (their value is dropped).
+    storage: Storage,
+    /// Target of writes outside the structure (their value is dropped).
     spill: f64,
-    /// The first entry written outside the band since the last check.
+    /// The first entry written outside the structure since the last check.
     outside: Option<(usize, usize)>,
 }
 
@@ -57,34 +175,67 @@ impl DenseMatrix {
     /// An `nrows × ncols` matrix of zeros.
     #[must_use]
     pub fn zeros(nrows: usize, ncols: usize) -> Self {
-        Self { nrows, ncols, data: vec![0.0; nrows * ncols], band: None, spill: 0.0, outside: None }
+        Self { nrows, ncols, data: vec![0.0; nrows * ncols], storage: Storage::Dense, spill: 0.0, outside: None }
     }
 
     /// An `n × n` band matrix of zeros with `band.lower` sub- and `band.upper`
     /// super-diagonals (and room for an LU's fill-in).
     #[must_use]
     pub fn banded(n: usize, band: Band) -> Self {
-        Self { nrows: n, ncols: n, data: vec![0.0; n * band.column_len()], band: Some(band), spill: 0.0, outside: None }
+        Self::with_storage(n, &Storage::Band(band))
     }
 
-    /// An `n × n` matrix of zeros stored as `structure` says.
+    /// An `n × n` matrix of zeros stored as `storage` says.
     #[must_use]
-    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
-        match structure.band(n) {
-            Some(b) => Self::banded(n, b),
-            None => Self::zeros(n, n),
+    pub fn with_storage(n: usize, storage: &Storage) -> Self {
+        Self {
+            nrows: n,
+            ncols: n,
+            data: vec![0.0; storage.len(n)],
+            storage: storage.clone(),
+            spill: 0.0,
+            outside: None,
         }
+    }
+
+    /// An `n × n` matrix of zeros stored as `structure` declares.
+    #[must_use]
+    pub fn with_structure(n: usize, structure: &JacobianStructure) -> Self {
+        Self::with_storage(n, &Storage::resolve(structure, LinearSolver::Auto, n))
+    }
+
+    /// How the matrix is stored.
+    #[must_use]
+    pub fn storage(&self) -> &Storage {
+        &self.storage
     }
 
     /// The band, for banded storage.
     #[must_use]
     pub fn band(&self) -> Option<Band> {
-        self.band
+        match self.storage {
+            Storage::Band(b) => Some(b),
+            _ => None,
+        }
     }
 
-    /// The first entry written outside the band since the last call (and forgets it):
-    /// a Jacobian that does not fit the structure its problem declared.
-    pub fn outside_band(&mut self) -> Option<(usize, usize)> {
+    /// Whether every entry is stored.
+    #[must_use]
+    pub fn is_dense(&self) -> bool {
+        self.storage == Storage::Dense
+    }
+
+    /// Where entry `(i, j)` is stored in [`DenseMatrix::as_slice`], `None` outside
+    /// the structure.
+    #[inline]
+    #[must_use]
+    pub fn offset(&self, i: usize, j: usize) -> Option<usize> {
+        self.storage.offset(self.nrows, i, j)
+    }
+
+    /// The first entry written outside the structure since the last call (and
+    /// forgets it): a Jacobian that does not fit the structure its problem declared.
+    pub fn outside_structure(&mut self) -> Option<(usize, usize)> {
         self.outside.take()
     }
 
@@ -134,18 +285,26 @@ impl DenseMatrix {
     }
 
     /// The stored entries of column `j` (every row for dense storage; for banded
-    /// storage the band's layout, [`crate::band`]).
+    /// storage the band's layout, [`crate::band`]; the pattern's rows of the column
+    /// for sparse storage, [`SparsityPattern::rows`]).
     #[must_use]
     pub fn col(&self, j: usize) -> &[f64] {
-        let len = self.band.map_or(self.nrows, Band::column_len);
-        &self.data[j * len..(j + 1) * len]
+        &self.data[self.col_range(j)]
     }
 
     /// The stored entries of column `j`, mutably (see [`DenseMatrix::col`]; zeroing
-    /// them zeroes the column in either storage).
+    /// them zeroes the column in any storage).
     pub fn col_mut(&mut self, j: usize) -> &mut [f64] {
-        let len = self.band.map_or(self.nrows, Band::column_len);
-        &mut self.data[j * len..(j + 1) * len]
+        let r = self.col_range(j);
+        &mut self.data[r]
+    }
+
+    fn col_range(&self, j: usize) -> std::ops::Range<usize> {
+        match &self.storage {
+            Storage::Dense => j * self.nrows..(j + 1) * self.nrows,
+            Storage::Band(b) => j * b.column_len()..(j + 1) * b.column_len(),
+            Storage::Sparse(p) => p.col_start(j)..p.col_start(j + 1),
+        }
     }
 
     /// The storage, column by column (its layout depends on the storage).
@@ -163,15 +322,20 @@ impl DenseMatrix {
             if xj == 0.0 {
                 continue;
             }
-            match self.band {
-                None => {
+            match &self.storage {
+                Storage::Dense => {
                     for (o, &a) in out.iter_mut().zip(self.col(j)) {
                         *o += a * xj;
                     }
                 }
-                Some(b) => {
+                Storage::Band(b) => {
                     for i in b.rows(j, self.nrows) {
                         out[i] += self.data[b.offset(i, j).unwrap_or(0)] * xj;
+                    }
+                }
+                Storage::Sparse(p) => {
+                    for (&i, &a) in p.rows(j).iter().zip(self.col(j)) {
+                        out[i] += a * xj;
                     }
                 }
             }
@@ -206,22 +370,22 @@ impl Index<(usize, usize)> for DenseMatrix {
     #[inline]
     fn index(&self, (i, j): (usize, usize)) -> &f64 {
         assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
-        match self.band {
-            None => &self.data[j * self.nrows + i],
-            Some(b) => b.offset(i, j).map_or(&0.0, |k| &self.data[k]),
+        match self.storage {
+            Storage::Dense => &self.data[j * self.nrows + i],
+            _ => self.offset(i, j).map_or(&0.0, |k| &self.data[k]),
         }
     }
 }
 
 impl IndexMut<(usize, usize)> for DenseMatrix {
-    /// An entry outside the band of a banded matrix is recorded
-    /// ([`DenseMatrix::outside_band`]) and what is written to it is dropped.
+    /// An entry outside the structure of a banded or sparse matrix is recorded
+    /// ([`DenseMatrix::outside_structure`]) and what is written to it is dropped.
     #[inline]
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
         assert!(i < self.nrows && j < self.ncols, "index ({i}, {j}) outside a {} x {} matrix", self.nrows, self.ncols);
-        match self.band {
-            None => &mut self.data[j * self.nrows + i],
-            Some(b) => match b.offset(i, j) {
+        match self.storage {
+            Storage::Dense => &mut self.data[j * self.nrows + i],
+            _ => match self.offset(i, j) {
                 Some(k) => &mut self.data[k],
                 None => {
                     self.outside.get_or_insert((i, j));
@@ -231,6 +395,22 @@ impl IndexMut<(usize, usize)> for DenseMatrix {
             },
         }
     }
+}
+
+/// Whether the permutation `p` (`p[k]` is the image of `k`) is odd: `n` minus its
+/// number of cycles, each counted at its smallest index.
+pub(crate) fn odd_parity(p: &[usize]) -> bool {
+    let mut cycles = 0usize;
+    for i in 0..p.len() {
+        let mut j = p[i];
+        while j > i {
+            j = p[j];
+        }
+        if j == i {
+            cycles += 1;
+        }
+    }
+    (p.len() - cycles) % 2 == 1
 }
 
 /// The factorisation failed: a pivot was zero or not finite.
@@ -248,6 +428,8 @@ pub struct Lu {
     work: Vec<f64>,
     /// Reciprocal pivots of the small-matrix factorisation.
     dinv: Vec<f64>,
+    /// The factors of a sparse matrix (they are not stored in place).
+    sparse: Option<SparseLu<f64>>,
     factored: bool,
 }
 
@@ -260,13 +442,17 @@ impl std::fmt::Debug for Lu {
 }
 
 impl Lu {
-    /// Work space for `n × n` factorisations of matrices stored as `structure` says.
+    /// Work space for `n × n` factorisations of matrices stored as `storage` says.
     #[must_use]
-    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
-        let mut lu = Self::new(if structure.band(n).is_some() { 0 } else { n });
-        if let Some(b) = structure.band(n) {
-            lu.lu = DenseMatrix::banded(n, b);
-            lu.perm = vec![0; n];
+    pub fn with_storage(n: usize, storage: &Storage) -> Self {
+        if *storage == Storage::Dense {
+            return Self::new(n);
+        }
+        let mut lu = Self::new(0);
+        lu.lu = DenseMatrix::with_storage(n, storage);
+        lu.perm = vec![0; n];
+        if let Storage::Sparse(p) = storage {
+            lu.sparse = Some(SparseLu::new(p.clone()));
         }
         lu
     }
@@ -283,6 +469,7 @@ impl Lu {
             stack: MemBuffer::new(req),
             work: vec![0.0; n],
             dinv: vec![0.0; n],
+            sparse: None,
             factored: false,
         }
     }
@@ -308,10 +495,15 @@ impl Lu {
         if !crate::stepper::all_finite(&self.lu.data) {
             return Err(Singular);
         }
+        if let Some(sparse) = &mut self.sparse {
+            sparse.factor(&self.lu.data)?;
+            self.factored = true;
+            return Ok(());
+        }
         let stack = MemStack::new(&mut self.stack);
         let (mat, perm, perm_inv) = (&mut self.lu, &mut self.perm, &mut self.perm_inv);
         let n = mat.nrows;
-        if let Some(b) = mat.band {
+        if let Some(b) = mat.band() {
             band::factor(b, n, &mut mat.data, perm);
         } else if n <= SMALL_SOLVE {
             small_lu::factor(n, &mut mat.data, perm, perm_inv, &mut self.dinv);
@@ -344,33 +536,17 @@ impl Lu {
     #[must_use]
     pub fn det_sign(&self) -> f64 {
         debug_assert!(self.factored, "det_sign before factor");
+        if let Some(sparse) = &self.sparse {
+            return sparse.det_sign();
+        }
         let n = self.lu.nrows;
-        if self.lu.band.is_some() {
-            let negative = (0..n).filter(|&i| self.lu[(i, i)] < 0.0).count() % 2 == 1;
-            return if negative != band::odd_permutation(&self.perm) { -1.0 } else { 1.0 };
-        }
-        // Parity = (n - cycles) mod 2; a cycle is counted at its smallest index.
-        let mut odd = false;
-        let mut cycles = 0usize;
-        for i in 0..n {
-            if self.lu[(i, i)] < 0.0 {
-                odd = !odd;
-            }
-            let mut j = self.perm[i];
-            while j > i {
-                j = self.perm[j];
-            }
-            if j == i {
-                cycles += 1;
-            }
-        }
-        if (n - cycles) % 2 == 1 {
-            odd = !odd;
-        }
-        if odd {
-            -1.0
-        } else {
+        let negative = (0..n).filter(|&i| self.lu[(i, i)] < 0.0).count() % 2 == 1;
+        // The band LU records row interchanges, the dense one a permutation.
+        let odd = if self.lu.band().is_some() { band::odd_permutation(&self.perm) } else { odd_parity(&self.perm) };
+        if negative == odd {
             1.0
+        } else {
+            -1.0
         }
     }
 
@@ -378,7 +554,11 @@ impl Lu {
     pub fn solve_in_place(&mut self, b: &mut [f64]) {
         debug_assert!(self.factored, "solve before factor");
         let n = self.lu.nrows;
-        if let Some(shape) = self.lu.band {
+        if let Some(sparse) = &mut self.sparse {
+            sparse.solve_in_place(b);
+            return;
+        }
+        if let Some(shape) = self.lu.band() {
             band::solve(shape, n, &self.lu.data, &self.perm, b);
             return;
         }

@@ -13,17 +13,19 @@ use faer::{MatMut, MatRef, Par};
 
 pub use faer::c64;
 
-use crate::band::{self, Band};
-use crate::linalg::Singular;
-use crate::problem::JacobianStructure;
+use crate::band;
+use crate::linalg::{Singular, Storage};
 use crate::small_lu::{self, SMALL_SOLVE};
+use crate::sparse::SparseLu;
 
 /// A partial-pivoting LU factorisation of a complex `n × n` matrix stored column by
 /// column, with all work space allocated at construction.
 pub struct ComplexLu {
     n: usize,
-    /// Banded storage ([`crate::band`]) or dense (`None`).
-    band: Option<Band>,
+    /// Dense, banded ([`crate::band`]) or sparse ([`crate::sparse`]).
+    storage: Storage,
+    /// The factors of a sparse matrix (they are not stored in place).
+    sparse: Option<SparseLu<c64>>,
     lu: Vec<c64>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
@@ -49,7 +51,8 @@ impl ComplexLu {
             .or(solve::solve_in_place_scratch::<usize, c64>(n, 1, Par::Seq));
         Self {
             n,
-            band: None,
+            storage: Storage::Dense,
+            sparse: None,
             lu: vec![c64::new(0.0, 0.0); n * n],
             perm: vec![0; n],
             perm_inv: vec![0; n],
@@ -60,27 +63,29 @@ impl ComplexLu {
         }
     }
 
-    /// Work space for `n × n` factorisations of matrices stored as `structure` says
-    /// (the layout of [`crate::linalg::DenseMatrix::with_structure`]).
+    /// Work space for `n × n` factorisations of matrices stored as `storage` says
+    /// (the layout of [`crate::linalg::DenseMatrix::with_storage`]).
     #[must_use]
-    pub fn with_structure(n: usize, structure: JacobianStructure) -> Self {
-        let Some(b) = structure.band(n) else { return Self::new(n) };
+    pub fn with_storage(n: usize, storage: &Storage) -> Self {
+        if *storage == Storage::Dense {
+            return Self::new(n);
+        }
         let mut lu = Self::new(0);
         lu.n = n;
-        lu.band = Some(b);
-        lu.lu = vec![c64::new(0.0, 0.0); n * b.column_len()];
+        lu.lu = vec![c64::new(0.0, 0.0); storage.len(n)];
         lu.perm = vec![0; n];
+        if let Storage::Sparse(p) = storage {
+            lu.sparse = Some(SparseLu::new(p.clone()));
+        }
+        lu.storage = storage.clone();
         lu
     }
 
     /// Where entry `(i, j)` is stored in [`ComplexLu::matrix_mut`] (`None`: outside
-    /// the band).
+    /// the structure).
     #[must_use]
     pub fn offset(&self, i: usize, j: usize) -> Option<usize> {
-        match self.band {
-            None => Some(j * self.n + i),
-            Some(b) => b.offset(i, j),
-        }
+        self.storage.offset(self.n, i, j)
     }
 
     /// Mutable access to the storage of the matrix to be factorised next (entry
@@ -99,9 +104,14 @@ impl ComplexLu {
         if self.lu.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
             return Err(Singular);
         }
+        if let Some(sparse) = &mut self.sparse {
+            sparse.factor(&self.lu)?;
+            self.factored = true;
+            return Ok(());
+        }
         let n = self.n;
         let small = n <= SMALL_SOLVE;
-        if let Some(b) = self.band {
+        if let Storage::Band(b) = self.storage {
             band::factor(b, n, &mut self.lu, &mut self.perm);
         } else if small {
             small_lu::factor(n, &mut self.lu, &mut self.perm, &mut self.perm_inv, &mut self.dinv);
@@ -125,7 +135,11 @@ impl ComplexLu {
         debug_assert!(self.factored, "solve before factor");
         debug_assert_eq!(b.len(), self.n);
         let n = self.n;
-        if let Some(shape) = self.band {
+        if let Some(sparse) = &mut self.sparse {
+            sparse.solve_in_place(b);
+            return;
+        }
+        if let Storage::Band(shape) = self.storage {
             band::solve(shape, n, &self.lu, &self.perm, b);
             return;
         }

@@ -58,6 +58,40 @@ pub struct Options {
     pub erk: ErkOptions,
     /// Options of the diffsol adapters (their linear-algebra backend).
     pub diffsol: DiffsolOptions,
+    /// How the implicit methods (Rosenbrock, `bdf`, `radau5`) store and factorise
+    /// their iteration matrices; default: as the problem declares.
+    pub linear_solver: LinearSolver,
+}
+
+/// The storage and LU of the implicit methods' iteration matrices
+/// ([`crate::linalg::Storage::resolve`] says how each declaration converts).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolver {
+    /// As the problem's [`crate::JacobianStructure`] declares.
+    #[default]
+    Auto,
+    /// Dense LU (faer's, or the direct small-matrix one).
+    Dense,
+    /// Band LU over the declared band, or over a declared pattern's bandwidth.
+    Banded,
+    /// Sparse LU (faer's) over the declared pattern, or over the declared band.
+    Sparse,
+}
+
+impl LinearSolver {
+    /// Every choice, in the order of their names.
+    pub const ALL: [Self; 4] = [Self::Auto, Self::Dense, Self::Banded, Self::Sparse];
+
+    /// The name used by the `linear_solver` option.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Dense => "dense",
+            Self::Banded => "banded",
+            Self::Sparse => "sparse",
+        }
+    }
 }
 
 /// Which of diffsol's dense linear-algebra backends the diffsol adapters run on.
@@ -101,6 +135,7 @@ impl Default for Options {
             bdf: BdfOptions::default(),
             erk: ErkOptions::default(),
             diffsol: DiffsolOptions::default(),
+            linear_solver: LinearSolver::Auto,
         }
     }
 }
@@ -144,6 +179,13 @@ impl Options {
     #[must_use]
     pub fn with_fixed_step(mut self, h: f64) -> Self {
         self.fixed_step = Some(h);
+        self
+    }
+
+    /// The iteration matrices' storage and LU.
+    #[must_use]
+    pub fn with_linear_solver(mut self, linear_solver: LinearSolver) -> Self {
+        self.linear_solver = linear_solver;
         self
     }
 
@@ -207,6 +249,11 @@ impl Options {
                         )))
                     }
                 }
+            }
+            "linear_solver" => {
+                self.linear_solver = LinearSolver::ALL.into_iter().find(|s| s.name() == value).ok_or_else(|| {
+                    SolverError::InvalidOption(format!("{key}: '{value}' is not one of auto, dense, banded, sparse"))
+                })?;
             }
             _ => {
                 let known: Vec<&str> = SOLVER_KEYS.iter().map(|(k, _)| *k).collect();
@@ -357,6 +404,10 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
     ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
     ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra or faer; default nalgebra (diffsol's own default)"),
+    (
+        "linear_solver",
+        "rosenbrock, bdf, radau5: iteration-matrix storage and LU, auto (as the model declares), dense, banded or sparse; default auto",
+    ),
 ];
 
 /// Checks an integration interval: finite, and `t_end` strictly after `t0`.

@@ -5,9 +5,11 @@
 use crate::linalg::DenseMatrix;
 
 /// Where the Jacobian `∂f/∂y` (and the mass matrix) may have nonzeros: methods
-/// store and factorise the iteration matrix `αM - J` accordingly, and group the
-/// finite-difference columns that share no row (Curtis, Powell and Reid 1974).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// store and factorise the iteration matrix `αM - J` accordingly
+/// ([`crate::linalg::Storage`], which a caller may override with
+/// [`crate::Options::linear_solver`]), and group the finite-difference columns that
+/// share no row (Curtis, Powell and Reid 1974).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum JacobianStructure {
     /// Any entry.
     #[default]
@@ -19,48 +21,9 @@ pub enum JacobianStructure {
         /// Super-diagonals.
         upper: usize,
     },
-}
-
-impl JacobianStructure {
-    /// The band for an `n × n` matrix, `None` for dense storage (also when the band
-    /// is so wide that banded storage would hold more than the dense matrix).
-    #[must_use]
-    pub fn band(self, n: usize) -> Option<crate::band::Band> {
-        match self {
-            JacobianStructure::Banded { lower, upper } if 2 * lower + upper < n => {
-                Some(crate::band::Band { lower, upper })
-            }
-            _ => None,
-        }
-    }
-}
-
-/// Checks that a problem's matrices can be stored: a dense one within
-/// [`crate::linalg::MAX_DENSE_DIM`], a dense mass matrix inside the band its Jacobian
-/// structure declares (the iteration matrix `αM - J` is stored in that band).
-///
-/// # Errors
-/// [`SolverError::InvalidProblem`](crate::SolverError::InvalidProblem) naming the
-/// size, or the first entry of `M` outside the band.
-pub fn check_structure<P: OdeProblem + ?Sized>(problem: &P) -> crate::Result<()> {
-    let n = problem.dim();
-    if problem.jacobian_structure().band(n).is_none() {
-        crate::linalg::check_dense_size(n, "this method")?;
-    }
-    if let (Some(b), MassMatrix::Dense(m)) = (problem.jacobian_structure().band(n), problem.mass()) {
-        for j in 0..n {
-            for i in 0..n {
-                if m[(i, j)] != 0.0 && b.offset(i, j).is_none() {
-                    return Err(crate::SolverError::InvalidProblem(format!(
-                        "the mass matrix has a nonzero at ({i}, {j}), outside the Jacobian's declared band \
-                         ({} below, {} above the diagonal)",
-                        b.lower, b.upper
-                    )));
-                }
-            }
-        }
-    }
-    Ok(())
+    /// Only the entries of a pattern (shared: a problem hands out the same one on
+    /// every call).
+    Sparse(std::sync::Arc<crate::sparse::SparsityPattern>),
 }
 
 /// The mass matrix `M` of `M y' = f(t, y)`.

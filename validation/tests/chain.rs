@@ -10,7 +10,7 @@ use stickslip_models::belt::Belt;
 use stickslip_models::chain::{uniform, Chain, ChainParams};
 use stickslip_models::contact::FrictionLaw;
 use stickslip_models::ContactMode;
-use stickslip_solvers::{registry, run_hybrid, HybridOptions, HybridRun, HybridSystem, Options};
+use stickslip_solvers::{registry, run_hybrid, HybridOptions, HybridRun, HybridSystem, LinearSolver, Options};
 
 const NU: f64 = 0.01;
 
@@ -26,7 +26,19 @@ fn solve<S: HybridSystem<Mode = ContactMode> + Clone + 'static>(
     t_end: f64,
     samples: &[f64],
 ) -> HybridRun<ContactMode> {
-    let opts = Options::new(rtol, rtol * 1e-3).with_max_steps(1_000_000);
+    solve_with(method, sys, y0, rtol, LinearSolver::Auto, t_end, samples)
+}
+
+fn solve_with<S: HybridSystem<Mode = ContactMode> + Clone + 'static>(
+    method: &str,
+    sys: &S,
+    y0: &[f64],
+    rtol: f64,
+    linear_solver: LinearSolver,
+    t_end: f64,
+    samples: &[f64],
+) -> HybridRun<ContactMode> {
+    let opts = Options::new(rtol, rtol * 1e-3).with_max_steps(1_000_000).with_linear_solver(linear_solver);
     let mut s = registry::build(method, sys.clone(), 0.0, y0, opts).unwrap();
     run_hybrid(&mut s, t_end, samples, &HybridOptions { sample_switches: false, ..HybridOptions::default() }).unwrap()
 }
@@ -110,96 +122,44 @@ fn stuck_blocks_have_zero_velocity_exactly() {
     }
 }
 
-/// The chain with its Jacobian declared dense instead of banded: everything else is
-/// the chain's own.
-#[derive(Clone)]
-struct DenseChain(Chain);
-
-impl stickslip_solvers::OdeProblem for DenseChain {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.0.rhs(t, y, dy);
-    }
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut stickslip_solvers::DenseMatrix) -> bool {
-        self.0.jacobian(t, y, jac)
-    }
-    fn time_derivative(&self, t: f64, y: &[f64], out: &mut [f64]) -> bool {
-        self.0.time_derivative(t, y, out)
-    }
-}
-
-impl stickslip_solvers::EventSet for DenseChain {
-    fn event_count(&self) -> usize {
-        self.0.event_count()
-    }
-    fn eval_events(&self, t: f64, y: &[f64], g: &mut [f64]) {
-        self.0.eval_events(t, y, g);
-    }
-    fn direction(&self, i: usize) -> stickslip_solvers::Direction {
-        self.0.direction(i)
-    }
-    fn event_contact(&self, i: usize) -> usize {
-        self.0.event_contact(i)
-    }
-}
-
-impl HybridSystem for DenseChain {
-    type Mode = ContactMode;
-    fn mode(&self) -> ContactMode {
-        self.0.mode()
-    }
-    fn contact_count(&self) -> usize {
-        self.0.contact_count()
-    }
-    fn contact_mode(&self, k: usize) -> ContactMode {
-        self.0.contact_mode(k)
-    }
-    fn initialize(&mut self, t: f64, y: &mut [f64]) -> stickslip_solvers::Result<()> {
-        self.0.initialize(t, y)
-    }
-    fn transition(
-        &mut self,
-        t: f64,
-        y: &mut [f64],
-        fired: &[usize],
-    ) -> stickslip_solvers::Result<stickslip_solvers::Transition<ContactMode>> {
-        self.0.transition(t, y, fired)
-    }
-}
-
-/// Banded and dense linear algebra give the same exact stick–slip trajectory on 50
-/// blocks through the first avalanche (to t = 150; about 400 switches after the first
-/// breakaways near t = 100): the same switch sequence (contact, from, to), and switch
-/// times and final state within 1e-10 relative. Expected value: the dense run of the
-/// same method. Why not 1e-12: the two factorisations pivot in different orders, so
-/// they differ at rounding level, and a velocity-weakening slip amplifies a
-/// perturbation (negative damping while it slides) through hundreds of switches.
-/// Measured: rodas5p 2.3e-11 in the switch times, bdf 6.9e-12 in the final state,
-/// radau5 1.8e-13. A wrong band path would change the switch sequence or differ at
-/// the solver's tolerance (1e-8).
+/// Banded, sparse and dense linear algebra give the same exact stick–slip trajectory
+/// on 50 blocks through the first avalanche (to t = 150; about 400 switches after the
+/// first breakaways near t = 100): the same switch sequence (contact, from, to), and
+/// switch times and final state within 1e-10 relative. Expected value: the dense run
+/// of the same method. Why not 1e-12: the three factorisations pivot in different
+/// orders (the sparse one after a COLAMD column ordering), so they differ at rounding
+/// level, and a velocity-weakening slip amplifies a perturbation (negative damping
+/// while it slides) through hundreds of switches. Measured (banded / sparse against
+/// dense): rodas5p 2.3e-11 in the switch times, bdf 6.9e-12 in the final state,
+/// radau5 1.8e-13. A wrong band or sparse path would change the switch sequence or
+/// differ at the solver's tolerance (1e-8).
 #[test]
-fn banded_and_dense_give_the_same_chain_trajectory() {
+fn banded_sparse_and_dense_give_the_same_chain_trajectory() {
     let n = 50;
     let chain = Chain::new(params(n, 0.01)).unwrap();
     let y0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { -0.002 * uniform(9, (i / 2) as u64) } else { 0.0 }).collect();
     for method in ["rodas5p", "bdf", "radau5"] {
-        let banded = solve(method, &chain, &y0, 1e-8, 150.0, &[150.0]);
-        let dense = solve(method, &DenseChain(chain.clone()), &y0, 1e-8, 150.0, &[150.0]);
-        assert!(banded.switches.len() >= 10, "{method}: {} switches", banded.switches.len());
-        assert_eq!(banded.switches.len(), dense.switches.len(), "{method}");
-        let mut worst_t = 0.0_f64;
-        for (a, b) in banded.switches.iter().zip(&dense.switches) {
-            assert_eq!((a.contact, a.from, a.to), (b.contact, b.from, b.to), "{method}");
-            worst_t = worst_t.max((a.t - b.t).abs() / a.t);
+        let dense = solve_with(method, &chain, &y0, 1e-8, LinearSolver::Dense, 150.0, &[150.0]);
+        assert!(dense.switches.len() >= 10, "{method}: {} switches", dense.switches.len());
+        for solver in [LinearSolver::Banded, LinearSolver::Sparse] {
+            let run = solve_with(method, &chain, &y0, 1e-8, solver, 150.0, &[150.0]);
+            let name = solver.name();
+            assert_eq!(run.switches.len(), dense.switches.len(), "{method} {name}");
+            let mut worst_t = 0.0_f64;
+            for (a, b) in run.switches.iter().zip(&dense.switches) {
+                assert_eq!((a.contact, a.from, a.to), (b.contact, b.from, b.to), "{method} {name}");
+                worst_t = worst_t.max((a.t - b.t).abs() / a.t);
+            }
+            let (y, yd) = (run.samples.state(0), dense.samples.state(0));
+            let scale = yd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let gap = y.iter().zip(yd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            eprintln!(
+                "{method} {name}: {} switches, switch times differ by up to {worst_t:.2e} relative, \
+                 final states by {gap:.2e} (scale {scale:.2})",
+                run.switches.len()
+            );
+            assert!(worst_t <= 1e-10, "{method} {name}: switch times differ by {worst_t:e}");
+            assert!(gap <= 1e-10 * scale, "{method} {name}: final states differ by {gap:e}");
         }
-        eprintln!("{method}: switch times differ by up to {worst_t:.2e} relative");
-        assert!(worst_t <= 1e-10, "{method}: switch times differ by {worst_t:e}");
-        let (yb, yd) = (banded.samples.state(0), dense.samples.state(0));
-        let scale = yd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let gap = yb.iter().zip(yd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        eprintln!("{method}: {} switches, final states differ by {gap:.2e} (scale {scale:.2})", banded.switches.len());
-        assert!(gap <= 1e-10 * scale, "{method}: final states differ by {gap:e}");
     }
 }

@@ -152,7 +152,7 @@ mod tests {
         p.rhs(0.0, &y, &mut dy);
         assert!(dy.iter().all(|&d| d.abs() < 1e-12), "{dy:?}");
         assert_jacobian_matches_fd(&p, 0.0, &p.initial_state());
-        let mut banded = DenseMatrix::with_structure(14, p.jacobian_structure());
-        assert!(p.jacobian(0.0, &p.initial_state(), &mut banded) && banded.outside_band().is_none());
+        let mut banded = DenseMatrix::with_structure(14, &p.jacobian_structure());
+        assert!(p.jacobian(0.0, &p.initial_state(), &mut banded) && banded.outside_structure().is_none());
     }
 }

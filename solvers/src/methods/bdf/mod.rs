@@ -357,8 +357,7 @@ impl<P: OdeProblem> Bdf<P> {
     /// As [`Bdf::new`], and an order outside 1..=5.
     pub fn with_options(problem: P, t0: f64, y0: &[f64], opts: Options, bdf: BdfOptions) -> Result<Self> {
         let n = problem.dim();
-        crate::problem::check_structure(&problem)?;
-        let structure = problem.jacobian_structure();
+        let storage = crate::linalg::Storage::for_problem(&problem, opts.linear_solver, "this method")?;
         opts.validate(n)?;
         bdf.validate()?;
         check_state(n, t0, y0)?;
@@ -399,8 +398,8 @@ impl<P: OdeProblem> Bdf<P> {
             delta: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
-            jac: DenseMatrix::with_structure(n, structure),
-            lu: Lu::with_structure(n, structure),
+            jac: DenseMatrix::with_storage(n, &storage),
+            lu: Lu::with_storage(n, &storage),
             jac_valid: false,
             lu_valid: false,
             steps_at_jac: 0,
@@ -820,13 +819,14 @@ enum StepFailure {
     Newton(Failure),
 }
 
-/// The typed error of a corrector failure at `t`.
-fn newton_error(failure: Failure, t: f64) -> SolverError {
+/// The typed error of a corrector failure at `t` (`storage`: the Jacobian's, for
+/// an entry outside it).
+fn newton_error(failure: Failure, t: f64, storage: &crate::linalg::Storage) -> SolverError {
     match failure {
         Failure::Singular => SolverError::SingularMatrix { t },
         Failure::NonFinite => SolverError::NonFinite { t },
         Failure::Diverged => SolverError::NewtonDivergence { t },
-        Failure::OutsideBand(entry, band) => crate::fd::band_error(entry, band, t),
+        Failure::OutsideStructure(entry) => crate::fd::structure_error(entry, storage, t),
     }
 }
 
@@ -878,7 +878,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                         Some(StepFailure::Constraint) => {
                             SolverError::ConstraintFailures { t, h, failures: constraint_fails }
                         }
-                        Some(StepFailure::Newton(f)) => newton_error(f, t),
+                        Some(StepFailure::Newton(f)) => newton_error(f, t, self.jac.storage()),
                         None => SolverError::StepSizeUnderflow { t, h },
                     });
                 }
@@ -948,7 +948,9 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     self.q_next = self.q;
                     self.h_next = self.h;
                 }
-                Err(failure @ Failure::OutsideBand(..)) => return Err(newton_error(failure, t_new)),
+                Err(failure @ Failure::OutsideStructure(_)) => {
+                    return Err(newton_error(failure, t_new, self.jac.storage()))
+                }
                 Err(failure) => {
                     self.z.copy_from_slice(&self.z_saved);
                     self.stats.rejected += 1;
@@ -957,7 +959,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     after_failure = true;
                     last_failure = Some(StepFailure::Newton(failure));
                     if fixed || newton_fails >= MAX_NEWTON_FAILS {
-                        return Err(newton_error(failure, self.t));
+                        return Err(newton_error(failure, self.t, self.jac.storage()));
                     }
                     self.eta_max = 1.0;
                     self.rescale(ETA_NEWTON_FAIL);

@@ -62,9 +62,9 @@ pub(super) enum Failure {
     Singular,
     /// `f` or the iterate became NaN or infinite.
     NonFinite,
-    /// The Jacobian has a nonzero at this entry, outside the band its problem
+    /// The Jacobian has a nonzero at this entry, outside the structure its problem
     /// declares: not a convergence failure, the run ends.
-    OutsideBand((usize, usize), crate::band::Band),
+    OutsideStructure((usize, usize)),
 }
 
 impl<P: OdeProblem> Bdf<P> {
@@ -103,8 +103,8 @@ impl<P: OdeProblem> Bdf<P> {
                         &mut self.tmp2,
                         &mut self.stats,
                     );
-                    if let (Some(entry), Some(band)) = (self.jac.outside_band(), self.jac.band()) {
-                        return Err(Failure::OutsideBand(entry, band));
+                    if let Some(entry) = self.jac.outside_structure() {
+                        return Err(Failure::OutsideStructure(entry));
                     }
                     self.jac_valid = true;
                     self.steps_at_jac = self.nst;
@@ -277,7 +277,7 @@ impl<P: OdeProblem> Bdf<P> {
             MassMatrix::Dense(_) => false,
         };
         self.start_jacobian(t0);
-        fd::check_band(&mut self.jac, t0)?;
+        fd::check_fits(&mut self.jac, t0)?;
         let mut factored = self.factor_start_matrix();
         if diagonal && factored {
             let mut moved = false;
@@ -309,7 +309,7 @@ impl<P: OdeProblem> Bdf<P> {
             if moved {
                 self.weights.update(&self.z[..n], &self.z[..n]);
                 self.start_jacobian(t0);
-                fd::check_band(&mut self.jac, t0)?;
+                fd::check_fits(&mut self.jac, t0)?;
                 factored = self.factor_start_matrix();
             }
         }
@@ -363,9 +363,9 @@ impl<P: OdeProblem> Bdf<P> {
         for i in 0..n {
             if self.zero_rows[i] {
                 for j in 0..n {
-                    // Every entry of a dense matrix; a band matrix takes its band.
+                    // Every entry of a dense matrix; a band or sparse one its structure.
                     let v = self.jac[(i, j)];
-                    if v != 0.0 || m.band().is_none() {
+                    if v != 0.0 || m.is_dense() {
                         m[(i, j)] = v;
                     }
                 }

@@ -287,8 +287,7 @@ impl<P: OdeProblem> Radau5<P> {
     /// wrong size, or a non-finite `f(t0, y0)`.
     pub fn new(problem: P, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
-        crate::problem::check_structure(&problem)?;
-        let structure = problem.jacobian_structure();
+        let storage = crate::linalg::Storage::for_problem(&problem, opts.linear_solver, "this method")?;
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         match problem.mass() {
@@ -333,9 +332,9 @@ impl<P: OdeProblem> Radau5<P> {
             mz: vec![0.0; n],
             ytmp: vec![0.0; n],
             ftmp: vec![0.0; n],
-            jac: DenseMatrix::with_structure(n, structure),
-            lu: Lu::with_structure(n, structure),
-            clu: ComplexLu::with_structure(n, structure),
+            jac: DenseMatrix::with_storage(n, &storage),
+            lu: Lu::with_storage(n, &storage),
+            clu: ComplexLu::with_storage(n, &storage),
             weights,
             newton_w: vec![0.0; n],
             rtol,
@@ -422,7 +421,7 @@ impl<P: OdeProblem> Radau5<P> {
     /// Jacobian at the current point (analytic or finite differences).
     ///
     /// # Errors
-    /// A Jacobian outside its declared band ([`fd::check_band`]).
+    /// A Jacobian outside its declared structure ([`fd::check_fits`]).
     fn compute_jacobian(&mut self) -> Result<()> {
         fd::jacobian(
             &self.problem,
@@ -434,7 +433,7 @@ impl<P: OdeProblem> Radau5<P> {
             &mut self.ftmp,
             &mut self.stats,
         );
-        fd::check_band(&mut self.jac, self.t)?;
+        fd::check_fits(&mut self.jac, self.t)?;
         self.jac_valid = true;
         self.jac_fresh = true;
         self.lu_h = f64::NAN;
@@ -479,7 +478,7 @@ impl<P: OdeProblem> Radau5<P> {
         for (dst, &src) in cm.iter_mut().zip(self.jac.as_slice()) {
             *dst = c64::new(-src, 0.0);
         }
-        let at = |i: usize, j: usize| self.jac.band().map_or(Some(j * n + i), |b| b.offset(i, j));
+        let at = |i: usize, j: usize| self.jac.offset(i, j);
         match mass {
             MassMatrix::Identity => {
                 for i in 0..n {

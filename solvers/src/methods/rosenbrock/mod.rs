@@ -79,8 +79,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
     /// Invalid options, a state of the wrong size or not finite.
     pub fn new(problem: P, tab: &'static RosenbrockTableau, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
-        crate::problem::check_structure(&problem)?;
-        let structure = problem.jacobian_structure();
+        let storage = crate::linalg::Storage::for_problem(&problem, opts.linear_solver, "this method")?;
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         let s = tab.stages();
@@ -105,8 +104,8 @@ impl<P: OdeProblem> Rosenbrock<P> {
             ftmp: vec![0.0; n],
             cu: vec![0.0; n],
             err: vec![0.0; n],
-            jac: DenseMatrix::with_structure(n, structure),
-            lu: Lu::with_structure(n, structure),
+            jac: DenseMatrix::with_storage(n, &storage),
+            lu: Lu::with_storage(n, &storage),
             weights,
             controller: PiController::default(),
             derivatives_current: false,
@@ -167,7 +166,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
     /// Jacobian, `f(t, y)` and `∂f/∂t` at the current point (if not already there).
     ///
     /// # Errors
-    /// A Jacobian outside its declared band ([`fd::check_band`]).
+    /// A Jacobian outside its declared structure ([`fd::check_fits`]).
     fn update_derivatives(&mut self) -> Result<()> {
         if self.derivatives_current {
             return Ok(());
@@ -183,7 +182,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
             &mut self.ftmp,
             &mut self.stats,
         );
-        fd::check_band(&mut self.jac, self.t)?;
+        fd::check_fits(&mut self.jac, self.t)?;
         fd::time_derivative(&self.problem, self.t, &self.y, &self.f0, &mut self.dfdt, &mut self.stats);
         self.derivatives_current = true;
         Ok(())
