@@ -1,14 +1,18 @@
 //! The Burridge–Knopoff chain (`bk-chain`) as it grows: the smooth chain over a fixed
 //! span of simulated time at N = 100, 1000 and 10 000 blocks (banded linear algebra,
-//! cost per unit time against N), and the exact stick–slip chain at N = 100 and 1000,
+//! cost per unit time against N; beside it diffsol on its sparse backend, natively and
+//! through the `diffsol-bdf` adapter, up to N = 1000, beyond which native diffsol's
+//! sparsity detection would need gigabytes), and the exact stick–slip chain at N = 100 and 1000,
 //! whose cost per switch the bench prints beside its time (switches, steps and
 //! rejected steps per switch). Long runs belong here, not in the tests.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
+use stickslip_benches::peers::diffsol_native;
 use stickslip_benches::{model_with, run};
 use stickslip_models::run_model;
+use stickslip_solvers::options::DiffsolBackend;
 
 fn smooth_chain(c: &mut Criterion) {
     let mut g = c.benchmark_group("chain/smooth");
@@ -25,6 +29,23 @@ fn smooth_chain(c: &mut Criterion) {
                 stats.steps, stats.rejected
             );
             g.bench_function(format!("{method}/n{n}"), |b| b.iter(|| black_box(run(build(), method, 1e-6)).unwrap()));
+        }
+        if n <= 1000 {
+            let build = || model_with("bk-chain", &[("n", &n.to_string()), ("contact", "smooth"), ("t_end", "20")]);
+            let adapter = |inst: stickslip_models::ModelInstance| {
+                let mut opts = inst.default_options(1e-6);
+                opts.diffsol.backend = DiffsolBackend::FaerSparse;
+                run_model(inst, "diffsol-bdf", opts, &[], false).unwrap()
+            };
+            g.bench_function(format!("diffsol-bdf-faer-sparse/n{n}"), |b| b.iter(|| black_box(adapter(build()))));
+            let native = || {
+                let mut inst = build();
+                let atol = inst.default_options(1e-6).atol_vector(inst.y0.len());
+                diffsol_native::solve_bdf(&mut inst, DiffsolBackend::FaerSparse, 1e-6, &atol).unwrap()
+            };
+            let (r, _) = native();
+            eprintln!("chain/smooth/diffsol-native-faer-sparse/n{n}: {} steps over 20 time units", r.steps);
+            g.bench_function(format!("diffsol-native-faer-sparse/n{n}"), |b| b.iter(|| black_box(native())));
         }
     }
     g.finish();

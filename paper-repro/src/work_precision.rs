@@ -197,12 +197,16 @@ impl Measure {
 }
 
 /// diffsol run natively through its own `OdeBuilder` closure API
-/// (`stickslip_solvers::methods::diffsol::native`), on each of its dense backends: the
-/// peers as diffsol's users run them, beside the adapters. ODEs with an analytic
-/// Jacobian; stick–slip ones restarted at every switch, with the guards as diffsol's
-/// root functions.
-pub const NATIVE_PEERS: [(&str, DiffsolBackend); 2] =
-    [("diffsol-native-nalgebra", DiffsolBackend::Nalgebra), ("diffsol-native-faer", DiffsolBackend::Faer)];
+/// (`stickslip_solvers::methods::diffsol::native`), on each of its backends: the peers
+/// as diffsol's users run them, beside the adapters. ODEs with an analytic Jacobian;
+/// stick–slip ones restarted at every switch, with the guards as diffsol's root
+/// functions. The sparse backend runs by default only on models that declare a banded
+/// or sparse Jacobian (where its users would take it).
+pub const NATIVE_PEERS: [(&str, DiffsolBackend); 3] = [
+    ("diffsol-native-nalgebra", DiffsolBackend::Nalgebra),
+    ("diffsol-native-faer", DiffsolBackend::Faer),
+    ("diffsol-native-faer-sparse", DiffsolBackend::FaerSparse),
+];
 
 /// One configuration of the study: a registered method, or a native diffsol peer.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -578,15 +582,20 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
     let is_dae = inst.problem.algebraic_components().iter().any(|&a| a);
     // Native diffsol takes ODEs with an analytic Jacobian (stick–slip ones through its
     // root finding, restarted at every switch).
-    let native_refusal =
-        native::supports(&*inst.problem, inst.t0, &inst.y0).err().map(|e| format!("{}: {e}", inst.name));
+    let native_refusal = |backend: DiffsolBackend| {
+        native::supports(&*inst.problem, inst.t0, &inst.y0, backend).err().map(|e| format!("{}: {e}", inst.name))
+    };
+    let structured = inst.problem.jacobian_structure() != stickslip_solvers::JacobianStructure::Dense;
     let mut skipped = Vec::new();
     let mut requested: Vec<Config> = Vec::new();
     if args.methods.is_empty() {
         requested.extend(registry::methods().map(|i| Config::Method(i.name)));
-        if native_refusal.is_none() {
-            requested.extend(NATIVE_PEERS.iter().map(|&(m, b)| Config::Native(m, b)));
-        }
+        requested.extend(
+            NATIVE_PEERS
+                .iter()
+                .filter(|&&(_, b)| native_refusal(b).is_none() && (structured || b != DiffsolBackend::FaerSparse))
+                .map(|&(m, b)| Config::Native(m, b)),
+        );
     } else {
         for m in &args.methods {
             let m = m.trim();
@@ -614,7 +623,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<(), CliError> {
                 (is_dae && !info.dae)
                     .then(|| format!("{} is a DAE (singular mass matrix); {} is explicit", inst.name, info.name))
             }
-            Config::Native(..) => native_refusal.clone(),
+            Config::Native(_, backend) => native_refusal(backend),
         };
         match refusal {
             Some(reason) => skipped.push(Skipped { method: config.name().to_string(), reason }),

@@ -243,6 +243,40 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
     assert_eq!(m["matched_switch_times"].as_array().unwrap().len(), 8, "2 methods x 4 targets");
 }
 
+/// diffsol's sparse backend (`diffsol-native-faer-sparse`: faer's sparse LU over the
+/// band BRUSS declares) takes the same steps as its dense default (nalgebra) and
+/// reaches the same accuracy, so the pattern handed to diffsol holds every nonzero
+/// (a missing one would change the Newton iteration and the steps). Expected value:
+/// diffsol's own dense run.
+#[test]
+fn work_precision_runs_diffsol_on_its_sparse_backend() {
+    let dir = scratch("wp-sparse");
+    let out = dir.join("bruss");
+    let o = run(&[
+        "work-precision",
+        "--model",
+        "bruss",
+        "--set",
+        "n=20",
+        "--methods",
+        "diffsol-native-nalgebra,diffsol-native-faer-sparse",
+        "--rtols",
+        "1e-5,1e-8",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = records(&out.join("work_precision.csv"));
+    assert_eq!(rows.len(), 4, "2 methods x 2 tolerances");
+    for (dense, sparse) in rows[..2].iter().zip(&rows[2..]) {
+        assert_eq!(sparse["method"], "diffsol-native-faer-sparse");
+        assert_eq!(dense["steps"], sparse["steps"], "{dense:?} vs {sparse:?}");
+        let (ed, es) = (num(dense, "error"), num(sparse, "error"));
+        assert!((ed - es).abs() <= 1e-3 * ed, "errors {ed:e} vs {es:e}");
+    }
+    assert!(num(&rows[2], "error") > num(&rows[3], "error"), "{rows:?}");
+}
+
 #[test]
 fn work_precision_bad_input() {
     let dir = scratch("wp-bad");

@@ -103,7 +103,8 @@ impl Storage {
             }
         }
         let storage = Self::resolve(&structure, solver, n);
-        if storage == Self::Dense {
+        // A dense declaration stored sparse is a full pattern: as large as dense.
+        if storage == Self::Dense || structure == JacobianStructure::Dense {
             check_dense_size(n, who)?;
         }
         // (A dense mass matrix of the wrong size is the method's own error to report.)

@@ -94,7 +94,7 @@ impl LinearSolver {
     }
 }
 
-/// Which of diffsol's dense linear-algebra backends the diffsol adapters run on.
+/// Which of diffsol's linear-algebra backends the diffsol adapters and the native driver run on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DiffsolBackend {
     /// `NalgebraMat`, `NalgebraVec`, `NalgebraLU`: diffsol's default, what its README and
@@ -103,6 +103,10 @@ pub enum DiffsolBackend {
     Nalgebra,
     /// `FaerMat`, `FaerVec`, `FaerLU` (dense LU with full pivoting).
     Faer,
+    /// `FaerSparseMat`, `FaerVec`, `FaerSparseLU`: diffsol's sparse backend, what its
+    /// users take for large sparse problems; the matrices hold the problem's declared
+    /// pattern (a band as a pattern).
+    FaerSparse,
 }
 
 impl DiffsolBackend {
@@ -112,6 +116,7 @@ impl DiffsolBackend {
         match self {
             Self::Nalgebra => "nalgebra",
             Self::Faer => "faer",
+            Self::FaerSparse => "faer-sparse",
         }
     }
 }
@@ -243,9 +248,10 @@ impl Options {
                 self.diffsol.backend = match value {
                     "nalgebra" => DiffsolBackend::Nalgebra,
                     "faer" => DiffsolBackend::Faer,
+                    "faer-sparse" => DiffsolBackend::FaerSparse,
                     _ => {
                         return Err(SolverError::InvalidOption(format!(
-                            "{key}: '{value}' is not one of nalgebra, faer"
+                            "{key}: '{value}' is not one of nalgebra, faer, faer-sparse"
                         )))
                     }
                 }
@@ -403,7 +409,7 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf: keep the step after an accepted step unless it can grow by at least this ratio (>= 1; CVODE's eta_max_fx); default 1.5",
     ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
-    ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra or faer; default nalgebra (diffsol's own default)"),
+    ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra, faer or faer-sparse; default nalgebra (diffsol's own default)"),
     (
         "linear_solver",
         "rosenbrock, bdf, radau5: iteration-matrix storage and LU, auto (as the model declares), dense, banded or sparse; default auto",

@@ -1,6 +1,6 @@
 //! Native diffsol on a catalog model: [`stickslip_solvers::methods::diffsol::native`]
 //! (diffsol's BDF through its own `OdeBuilder` closure API, as its README and examples do
-//! it, on nalgebra or faer) from the model's `t0` and `y0` to its `t_end`.
+//! it, on nalgebra, faer or sparse faer) from the model's `t0` and `y0` to its `t_end`.
 
 use stickslip_models::ModelInstance;
 use stickslip_solvers::methods::diffsol::native;
@@ -35,10 +35,12 @@ mod tests {
     /// from the same first step (the adapter's own default is our HINIT, diffsol's is its
     /// own heuristic; everything after the first step is diffsol's in both): same accepted
     /// steps, error-test failures and Newton iterations, and the same final state to
-    /// rounding, on HIRES at rtol 1e-6 with the model's default atol, on both backends.
+    /// rounding, on HIRES at rtol 1e-6 with the model's default atol, on every backend
+    /// (on the sparse one the adapter hands diffsol the declared pattern, native diffsol
+    /// finds it by probing the closures).
     #[test]
     fn the_adapter_reproduces_native_diffsol_step_for_step() {
-        for backend in [DiffsolBackend::Nalgebra, DiffsolBackend::Faer] {
+        for backend in [DiffsolBackend::Nalgebra, DiffsolBackend::Faer, DiffsolBackend::FaerSparse] {
             let inst = crate::model("hires");
             let rtol = 1e-6;
             let opts = inst.default_options(rtol);

@@ -4,7 +4,7 @@
 
 use diffsol::{Bdf, OdeSolverProblem, Sdirk};
 
-use super::backend::{Backend, Faer, Nalgebra};
+use super::backend::{Backend, Faer, FaerSparse, Nalgebra};
 use super::equations::{CountingLu, Equations};
 
 /// diffsol's problem on backend `B`.
@@ -86,3 +86,4 @@ macro_rules! solver_cell {
 
 solver_cell!(NalgebraCell, NalgebraSolver, Nalgebra);
 solver_cell!(FaerCell, FaerSolver, Faer);
+solver_cell!(FaerSparseCell, FaerSparseSolver, FaerSparse);

@@ -1,6 +1,8 @@
-//! Our [`OdeProblem`] seen as diffsol equations (`diffsol::OdeEquations`), on either of
-//! diffsol's dense backends ([`Backend`]: nalgebra or faer), plus a counting wrapper around
-//! the backend's dense LU.
+//! Our [`OdeProblem`] seen as diffsol equations (`diffsol::OdeEquations`), on any of
+//! diffsol's backends ([`Backend`]: nalgebra, faer, sparse faer), plus a counting wrapper
+//! around the backend's LU. On the sparse backend the Jacobian's pattern is the one the
+//! problem declares (a band as a pattern), handed to diffsol as the Jacobian's sparsity,
+//! so that diffsol needs no sparsity detection of its own.
 //!
 //! The equations do not own the problem. The stepper owns it and lends it to the
 //! equations (through [`Equations::slot`]) for the duration of every call into diffsol,
@@ -23,8 +25,9 @@ use diffsol::{
 use super::backend::Backend;
 
 use crate::fd;
-use crate::linalg::DenseMatrix;
+use crate::linalg::{DenseMatrix, Storage};
 use crate::problem::{MassMatrix, OdeProblem};
+use crate::sparse::SparsityPattern;
 use crate::stats::Stats;
 
 /// An [`OdeProblem`] that can be recovered as its concrete type.
@@ -94,6 +97,28 @@ impl OwnedMass {
         matches!(self, Self::Identity)
     }
 
+    /// The matrix, stored dense or (`sparse`) as the pattern of its nonzeros and
+    /// diagonal.
+    fn to_matrix(&self, n: usize, sparse: bool) -> DenseMatrix {
+        let entries = |m: &DenseMatrix| {
+            (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).filter(|&(i, j)| m[(i, j)] != 0.0).collect::<Vec<_>>()
+        };
+        let storage = match (sparse, self) {
+            (false, _) => Storage::Dense,
+            (true, Self::Dense(m)) => {
+                Storage::Sparse(std::sync::Arc::new(SparsityPattern::new(n, entries(m)).expect("entries inside M")))
+            }
+            (true, _) => Storage::Sparse(std::sync::Arc::new(SparsityPattern::new(n, []).expect("the diagonal"))),
+        };
+        let mut out = DenseMatrix::with_storage(n, &storage);
+        match self {
+            Self::Identity => (0..n).for_each(|i| out[(i, i)] = 1.0),
+            Self::Diagonal(d) => (0..n).for_each(|i| out[(i, i)] = d[i]),
+            Self::Dense(m) => entries(m).into_iter().for_each(|(i, j)| out[(i, j)] = m[(i, j)]),
+        }
+        out
+    }
+
     /// Whether component `i` is algebraic (zero diagonal entry).
     pub(crate) fn is_algebraic(&self, i: usize) -> bool {
         match self {
@@ -145,6 +170,8 @@ struct Work {
 /// The problem as diffsol equations on backend `B`. See the module documentation.
 pub struct Equations<B: Backend> {
     n: usize,
+    /// How `work.jac` is stored: dense, or on the sparse backend the problem's pattern.
+    jac_storage: Storage,
     ctx: B::C,
     /// The problem while diffsol runs (`None` otherwise: then the stepper holds it).
     pub(crate) slot: RefCell<Option<BoxedProblem>>,
@@ -161,11 +188,16 @@ pub struct Equations<B: Backend> {
 }
 
 impl<B: Backend> Equations<B> {
-    pub(crate) fn new(problem: BoxedProblem, mass: OwnedMass, y0: &[f64]) -> Self {
+    /// Equations for `problem` with its Jacobian stored as `jac_storage` (dense for the
+    /// dense backends, a pattern for the sparse one).
+    pub(crate) fn new(problem: BoxedProblem, mass: OwnedMass, y0: &[f64], jac_storage: Storage) -> Self {
+        debug_assert_eq!(B::SPARSE, matches!(jac_storage, Storage::Sparse(_)));
         let n = problem.dim();
         let ctx = B::C::default();
+        let jac = DenseMatrix::with_storage(n, &jac_storage);
         Self {
             n,
+            jac_storage,
             ctx: ctx.clone(),
             slot: RefCell::new(Some(problem)),
             mass: RefCell::new(mass),
@@ -173,13 +205,7 @@ impl<B: Backend> Equations<B> {
             rhs_evals: Cell::new(0),
             jac_evals: Cell::new(0),
             nonfinite: Cell::new(false),
-            work: RefCell::new(Work {
-                jac: DenseMatrix::zeros(n, n),
-                f0: vec![0.0; n],
-                f1: vec![0.0; n],
-                yw: vec![0.0; n],
-                w: vec![0.0; n],
-            }),
+            work: RefCell::new(Work { jac, f0: vec![0.0; n], f1: vec![0.0; n], yw: vec![0.0; n], w: vec![0.0; n] }),
             p: B::V::zeros(0, ctx),
         }
     }
@@ -352,9 +378,11 @@ impl<B: Backend> NonLinearOpJacobian for Rhs<'_, B> {
     fn jacobian_inplace(&self, x: &B::V, t: f64, y: &mut B::M) {
         let mut work = self.0.work.borrow_mut();
         self.0.eval_jacobian(t, B::slice(x), &mut work);
-        for j in 0..self.0.n {
-            B::column_mut(y, j).copy_from_slice(work.jac.col(j));
-        }
+        B::copy_matrix(&work.jac, y);
+    }
+
+    fn jacobian_sparsity(&self) -> Option<<B::M as diffsol::Matrix>::Sparsity> {
+        B::sparsity(&self.0.jac_storage)
     }
 }
 
@@ -364,22 +392,11 @@ impl<B: Backend> LinearOp for Mass<'_, B> {
     }
 
     fn matrix_inplace(&self, _t: f64, y: &mut B::M) {
-        let mass = self.0.mass.borrow();
-        let n = self.0.n;
-        for j in 0..n {
-            let col = B::column_mut(y, j);
-            match &*mass {
-                OwnedMass::Identity => {
-                    col.fill(0.0);
-                    col[j] = 1.0;
-                }
-                OwnedMass::Diagonal(d) => {
-                    col.fill(0.0);
-                    col[j] = d[j];
-                }
-                OwnedMass::Dense(m) => col.copy_from_slice(m.col(j)),
-            }
-        }
+        B::copy_matrix(&self.0.mass.borrow().to_matrix(self.0.n, B::SPARSE), y);
+    }
+
+    fn sparsity(&self) -> Option<<B::M as diffsol::Matrix>::Sparsity> {
+        B::sparsity(self.0.mass.borrow().to_matrix(self.0.n, B::SPARSE).storage())
     }
 }
 
@@ -492,8 +509,20 @@ impl<B: Backend> diffsol_la::LinearSolver<B::M> for CountingLu<B> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::methods::diffsol::backend::{Faer, Nalgebra};
-    use diffsol::{DenseMatrix as _, Matrix as _};
+    use crate::methods::diffsol::backend::{Faer, FaerSparse, Nalgebra};
+    use diffsol::Matrix as _;
+
+    /// The Jacobian storage the adapter gives backend `B` for `p`.
+    fn storage<B: Backend>(p: &dyn OdeProblem) -> Storage {
+        let solver = if B::SPARSE { crate::LinearSolver::Sparse } else { crate::LinearSolver::Dense };
+        Storage::resolve(&p.jacobian_structure(), solver, p.dim())
+    }
+
+    /// Entry `(i, j)` of a diffsol matrix of any backend (zero outside its pattern).
+    fn entry<M: diffsol::Matrix<T = f64>>(m: &M, i: usize, j: usize) -> f64 {
+        let (idx, vals) = m.triplet_iter();
+        idx.zip(vals).find(|&((r, c), _)| (r, c) == (i, j)).map_or(0.0, |(_, v)| v)
+    }
 
     /// f(y) = (y0 y1, -y1^2): J = [[y1, y0], [0, -2 y1]]. No analytic Jacobian, so the
     /// adapter's finite differences are exercised.
@@ -512,22 +541,23 @@ mod tests {
     fn rhs_jacobian_and_products_are_counted_and_correct() {
         rhs_jacobian_and_products::<Nalgebra>();
         rhs_jacobian_and_products::<Faer>();
+        rhs_jacobian_and_products::<FaerSparse>();
     }
 
     fn rhs_jacobian_and_products<B: Backend>() {
         let sl = B::slice;
-        let eqn = Equations::<B>::new(Box::new(Quad), OwnedMass::Identity, &[1.0, 2.0]);
+        let eqn = Equations::<B>::new(Box::new(Quad), OwnedMass::Identity, &[1.0, 2.0], storage::<B>(&Quad));
         let ctx = B::C::default();
         let x = B::V::from_vec(vec![1.5, -0.5], ctx.clone());
         let mut y = B::V::zeros(2, ctx.clone());
         eqn.rhs().call_inplace(&x, 0.0, &mut y);
         assert_eq!(sl(&y), &[-0.75, -0.25]);
-        let mut jac = B::M::zeros(2, 2, ctx.clone());
+        let mut jac = B::M::new_from_sparsity(2, 2, eqn.rhs().jacobian_sparsity(), ctx.clone());
         eqn.rhs().jacobian_inplace(&x, 0.0, &mut jac);
         let exact = [[-0.5, 1.5], [0.0, 1.0]];
         for i in 0..2 {
             for j in 0..2 {
-                assert!((jac.get_index(i, j) - exact[i][j]).abs() < 1e-6, "({i},{j})");
+                assert!((entry(&jac, i, j) - exact[i][j]).abs() < 1e-6, "({i},{j})");
             }
         }
         // 1 + (1 for f0 + 2 columns) RHS calls, one Jacobian.
@@ -543,20 +573,22 @@ mod tests {
     fn mass_matrix_is_copied_and_checked() {
         mass_matrix::<Nalgebra>();
         mass_matrix::<Faer>();
+        mass_matrix::<FaerSparse>();
     }
 
     fn mass_matrix<B: Backend>() {
         let d = [1.0, 0.0];
         let m = OwnedMass::from_problem(MassMatrix::Diagonal(&d), 2).unwrap();
         assert!(m.is_algebraic(1) && !m.is_algebraic(0));
-        let eqn = Equations::<B>::new(Box::new(Quad), m, &[1.0, 2.0]);
+        let eqn = Equations::<B>::new(Box::new(Quad), m, &[1.0, 2.0], storage::<B>(&Quad));
         let ctx = B::C::default();
         let mut out = B::V::from_vec(vec![1.0, 1.0], ctx.clone());
         eqn.mass().unwrap().gemv_inplace(&B::V::from_vec(vec![3.0, 4.0], ctx), 0.0, 2.0, &mut out);
         assert_eq!(B::slice(&out), &[5.0, 2.0]);
-        let mut full = B::M::zeros(2, 2, B::C::default());
-        eqn.mass().unwrap().matrix_inplace(0.0, &mut full);
-        assert_eq!([full.get_index(0, 0), full.get_index(1, 1), full.get_index(0, 1)], [1.0, 0.0, 0.0]);
+        let mass = eqn.mass().unwrap();
+        let mut full = B::M::new_from_sparsity(2, 2, mass.sparsity(), B::C::default());
+        mass.matrix_inplace(0.0, &mut full);
+        assert_eq!([entry(&full, 0, 0), entry(&full, 1, 1), entry(&full, 0, 1)], [1.0, 0.0, 0.0]);
         // A general matrix whose zero-diagonal row is coupled is not semi-explicit.
         let dense = DenseMatrix::from_rows(&[&[1.0, 1.0], &[1.0, 0.0]]);
         assert!(OwnedMass::from_problem(MassMatrix::Dense(&dense), 2).is_err());

@@ -73,12 +73,12 @@ use diffsol::{
 };
 use diffsol_la::MatrixRef;
 
-pub use self::backend::{Backend, Faer, Nalgebra};
+pub use self::backend::{Backend, Faer, FaerSparse, Nalgebra};
 use self::cell::{Problem, Solver, SolverCell};
 use self::equations::{lu_counts, BoxedProblem, CountingLu, Equations, OwnedMass};
 use crate::error::{Result, SolverError};
-use crate::linalg::{DenseMatrix, Lu};
-use crate::options::{Atol, DiffsolBackend, Options};
+use crate::linalg::{DenseMatrix, Lu, Storage};
+use crate::options::{Atol, DiffsolBackend, LinearSolver, Options};
 use crate::problem::OdeProblem;
 use crate::stats::Stats;
 use crate::stepper::{check_state, span_to_stop, Stepper};
@@ -150,6 +150,7 @@ pub fn build<P: OdeProblem + 'static>(
     Ok(match opts.diffsol.backend {
         DiffsolBackend::Nalgebra => Box::new(Diffsol::<P, Nalgebra>::new(problem, method, t0, y0, opts)?),
         DiffsolBackend::Faer => Box::new(Diffsol::<P, Faer>::new(problem, method, t0, y0, opts)?),
+        DiffsolBackend::FaerSparse => Box::new(Diffsol::<P, FaerSparse>::new(problem, method, t0, y0, opts)?),
     })
 }
 
@@ -213,10 +214,13 @@ where
         if opts.fixed_step.is_some() {
             return Err(SolverError::InvalidOption(format!("{} has no fixed-step mode", method.name())));
         }
-        crate::linalg::check_dense_size(n, method.name())?;
+        // Dense matrices on the dense backends, the declared pattern (a band as a
+        // pattern) on the sparse one; checked as for our methods (size, pattern).
+        let solver = if B::SPARSE { LinearSolver::Sparse } else { LinearSolver::Dense };
+        let storage = Storage::for_problem(&problem, solver, method.name())?;
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
-        let eqn = Equations::<B>::new(Box::new(problem), mass, y0);
+        let eqn = Equations::<B>::new(Box::new(problem), mass, y0, storage);
         // diffsol divides by atol + rtol |y|: keep the weights positive where atol = 0.
         let atol: Vec<f64> = match &opts.atol {
             Atol::Scalar(a) => vec![a.max(f64::MIN_POSITIVE)],
@@ -750,7 +754,7 @@ mod tests {
     };
 
     const METHODS: [DiffsolMethod; 3] = [DiffsolMethod::Bdf, DiffsolMethod::Esdirk34, DiffsolMethod::TrBdf2];
-    const BACKENDS: [DiffsolBackend; 2] = [DiffsolBackend::Nalgebra, DiffsolBackend::Faer];
+    const BACKENDS: [DiffsolBackend; 3] = [DiffsolBackend::Nalgebra, DiffsolBackend::Faer, DiffsolBackend::FaerSparse];
 
     /// Every method on every backend.
     fn cases() -> impl Iterator<Item = (DiffsolMethod, DiffsolBackend)> {
@@ -1037,12 +1041,14 @@ mod tests {
     }
 
     /// The backends differ only in their linear algebra (nalgebra's LU pivots by rows,
-    /// faer's fully), so on a well-conditioned problem they take the same steps and agree
-    /// to rounding: the Scaled pair (stiff, diagonal mass) and the index-1 DAE, where any
-    /// difference in how a backend's matrix or vector is read or written by the adapter
-    /// (a transposed Jacobian, a wrong column) would change the steps or the answer.
+    /// faer's dense one fully, faer's sparse one by rows after a column ordering), so on
+    /// a well-conditioned problem they take the same steps and agree to rounding: the
+    /// Scaled pair (stiff, diagonal mass) and the index-1 DAE, where any difference in
+    /// how a backend's matrix or vector is read or written by the adapter (a transposed
+    /// Jacobian, a wrong column, an entry missing from a sparse pattern) would change the
+    /// steps or the answer.
     #[test]
-    fn both_backends_take_the_same_steps() {
+    fn all_backends_take_the_same_steps() {
         for m in METHODS {
             let run = |b| {
                 let mut s = make(Scaled, m, b, &[1.0, 0.0], Options::new(1e-7, 1e-9)).unwrap();
@@ -1051,10 +1057,13 @@ mod tests {
                 integrate_to(&mut d, 1.0).unwrap();
                 (s.y().to_vec(), s.stats().steps, d.y().to_vec(), d.stats().steps)
             };
-            let (na, fa) = (run(DiffsolBackend::Nalgebra), run(DiffsolBackend::Faer));
-            assert_eq!((na.1, na.3), (fa.1, fa.3), "{}: steps differ", m.name());
-            for (x, y) in na.0.iter().chain(&na.2).zip(fa.0.iter().chain(&fa.2)) {
-                assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{}: {na:?} vs {fa:?}", m.name());
+            let na = run(DiffsolBackend::Nalgebra);
+            for b in [DiffsolBackend::Faer, DiffsolBackend::FaerSparse] {
+                let fa = run(b);
+                assert_eq!((na.1, na.3), (fa.1, fa.3), "{} {}: steps differ", m.name(), b.name());
+                for (x, y) in na.0.iter().chain(&na.2).zip(fa.0.iter().chain(&fa.2)) {
+                    assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{} {}: {na:?} vs {fa:?}", m.name(), b.name());
+                }
             }
         }
     }

@@ -1,7 +1,8 @@
 //! diffsol run natively, as its own users run it: the baseline of the speed comparisons
 //! (issue 12). Not a [`crate::Stepper`] and not registered: a problem is handed to diffsol's
 //! own `OdeBuilder` closure API, as diffsol's README and examples do it, on its nalgebra
-//! backend (its default) or on faer, and diffsol's BDF integrates it from `t0` to `t_end`
+//! backend (its default), on faer, or on faer's sparse matrices (where diffsol detects the
+//! Jacobian's pattern from the `J v` closure), and diffsol's BDF integrates it from `t0` to `t_end`
 //! with its own first step, error control and Jacobian (built from `J v` products).
 //!
 //! The closures evaluate the problem's functions: the right-hand side, and the
@@ -20,7 +21,7 @@ use std::time::Instant;
 use diffsol::{OdeBuilder, OdeSolverMethod, OdeSolverStopReason, VectorRef};
 use diffsol_la::MatrixRef;
 
-use super::backend::{Backend, Faer, Nalgebra};
+use super::backend::{Backend, Faer, FaerSparse, Nalgebra};
 use crate::events::crosses;
 use crate::hybrid::{HybridSystem, Transition};
 use crate::linalg::DenseMatrix;
@@ -114,10 +115,11 @@ pub fn solve_bdf<P: OdeProblem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeRun, NativeError> {
-    supports(problem, t0, y0)?;
+    supports(problem, t0, y0, backend)?;
     match backend {
         DiffsolBackend::Nalgebra => solve::<Nalgebra, P>(problem, t0, y0, t_end, rtol, atol),
         DiffsolBackend::Faer => solve::<Faer, P>(problem, t0, y0, t_end, rtol, atol),
+        DiffsolBackend::FaerSparse => solve::<FaerSparse, P>(problem, t0, y0, t_end, rtol, atol),
     }
 }
 
@@ -158,13 +160,25 @@ where
 ///
 /// # Errors
 /// [`NativeError::NotAnOde`], [`NativeError::NoAnalyticJacobian`].
-pub fn supports<P: OdeProblem + ?Sized>(problem: &P, t0: f64, y0: &[f64]) -> Result<(), NativeError> {
+pub fn supports<P: OdeProblem + ?Sized>(
+    problem: &P,
+    t0: f64,
+    y0: &[f64],
+    backend: DiffsolBackend,
+) -> Result<(), NativeError> {
     let n = y0.len();
     if !problem.mass().is_identity() {
         return Err(NativeError::NotAnOde);
     }
-    crate::linalg::check_dense_size(n, "native diffsol").map_err(|e| NativeError::Diffsol(e.to_string()))?;
-    if !problem.jacobian(t0, y0, &mut DenseMatrix::zeros(n, n)) {
+    // diffsol's dense matrices are n x n; its sparse backend finds the Jacobian's
+    // pattern from the closures by probing every column at once (`n` lanes of `n`
+    // entries, two such vectors), which costs as much memory as two dense matrices.
+    let who = match backend {
+        DiffsolBackend::FaerSparse => "native diffsol's sparsity detection",
+        DiffsolBackend::Nalgebra | DiffsolBackend::Faer => "native diffsol",
+    };
+    crate::linalg::check_dense_size(n, who).map_err(|e| NativeError::Diffsol(e.to_string()))?;
+    if !problem.jacobian(t0, y0, &mut DenseMatrix::with_structure(n, &problem.jacobian_structure())) {
         return Err(NativeError::NoAnalyticJacobian);
     }
     Ok(())
@@ -183,7 +197,9 @@ impl<'a, P: OdeProblem + ?Sized> Calls<'a, P> {
     fn new(problem: &'a P, n: usize) -> Self {
         Self {
             problem,
-            jac: RefCell::new(DenseMatrix::zeros(n, n)),
+            // Stored as the problem declares, so that `J v` costs what the Jacobian's
+            // nonzeros do (as a user's hand-written product would).
+            jac: RefCell::new(DenseMatrix::with_structure(n, &problem.jacobian_structure())),
             rhs_evals: Cell::new(0),
             jac_products: Cell::new(0),
         }
@@ -259,7 +275,7 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
     rtol: f64,
     atol: &[f64],
 ) -> Result<NativeHybridRun, NativeError> {
-    supports(sys, t0, y0)?;
+    supports(sys, t0, y0, backend)?;
     let start = Instant::now();
     let mut y = y0.to_vec();
     sys.initialize(t0, &mut y).map_err(|e| NativeError::Diffsol(e.to_string()))?;
@@ -270,6 +286,7 @@ pub fn solve_bdf_hybrid<S: HybridSystem + ?Sized>(
         let (piece, root) = match backend {
             DiffsolBackend::Nalgebra => solve_mode::<Nalgebra, S>(sys, t, &y, t_end, rtol, atol)?,
             DiffsolBackend::Faer => solve_mode::<Faer, S>(sys, t, &y, t_end, rtol, atol)?,
+            DiffsolBackend::FaerSparse => solve_mode::<FaerSparse, S>(sys, t, &y, t_end, rtol, atol)?,
         };
         y.clone_from(&piece.y);
         match &mut total {
