@@ -21,7 +21,8 @@
 //!
 //! Peers: the diffsol adapters (registered methods, on nalgebra by default) and, on
 //! ODEs with an analytic Jacobian and no switches, diffsol run natively through its
-//! own closure API on both backends ([`NATIVE_PEERS`]), as its users run it. The
+//! own closure API on its backends ([`NATIVE_PEERS`]; faer-sparse only where the model
+//! declares a band or a pattern), as its users run it. The
 //! matched-accuracy speed-ups are against the fastest diffsol configuration of the run.
 //!
 //! Timing: a first run gives the error and the statistics; then `repeats`
