@@ -77,9 +77,9 @@ pub use self::backend::{Backend, Faer, FaerSparse, Nalgebra};
 use self::cell::{Problem, Solver, SolverCell};
 use self::equations::{lu_counts, BoxedProblem, CountingLu, Equations, OwnedMass};
 use crate::error::{Result, SolverError};
-use crate::linalg::{DenseMatrix, Lu, Storage};
+use crate::linalg::{DenseMatrix, Lu, Storage, MAX_DENSE_DIM};
 use crate::options::{Atol, DiffsolBackend, LinearSolver, Options};
-use crate::problem::OdeProblem;
+use crate::problem::{JacobianStructure, OdeProblem};
 use crate::stats::Stats;
 use crate::stepper::{check_state, span_to_stop, Stepper};
 
@@ -217,6 +217,14 @@ where
         // Dense matrices on the dense backends, the declared pattern (a band as a
         // pattern) on the sparse one; checked as for our methods (size, pattern).
         let solver = if B::SPARSE { LinearSolver::Sparse } else { LinearSolver::Dense };
+        if !B::SPARSE && n > MAX_DENSE_DIM && problem.jacobian_structure() != JacobianStructure::Dense {
+            // The structure is declared; only this backend cannot use it.
+            return Err(SolverError::InvalidProblem(format!(
+                "{} on a dense diffsol backend would hold {n} x {n} matrices; the limit is {MAX_DENSE_DIM} \
+                 unknowns, and diffsol.backend=faer-sparse takes the problem's declared structure",
+                method.name()
+            )));
+        }
         let storage = Storage::for_problem(&problem, solver, method.name())?;
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
@@ -922,6 +930,40 @@ mod tests {
             ));
             assert!(make(Riccati { analytic: true }, m, b, &[1.0, 1.0], Options::default()).is_err());
         }
+    }
+
+    /// `y' = -y` in `n` uncoupled components, declared diagonal (a band of width 0).
+    struct Diagonal(usize);
+    impl OdeProblem for Diagonal {
+        fn dim(&self) -> usize {
+            self.0
+        }
+        fn rhs(&self, _: f64, y: &[f64], dy: &mut [f64]) {
+            for (d, y) in dy.iter_mut().zip(y) {
+                *d = -y;
+            }
+        }
+        fn jacobian_structure(&self) -> crate::JacobianStructure {
+            crate::JacobianStructure::Banded { lower: 0, upper: 0 }
+        }
+    }
+
+    #[test]
+    fn a_large_banded_problem_is_refused_dense_and_solved_sparse() {
+        // 5000 unknowns: dense 5000 x 5000 matrices are beyond linalg::MAX_DENSE_DIM.
+        let n = 5000;
+        for b in [DiffsolBackend::Nalgebra, DiffsolBackend::Faer] {
+            match make(Diagonal(n), DiffsolMethod::Bdf, b, &vec![1.0; n], Options::default()) {
+                Err(SolverError::InvalidProblem(m)) => assert!(m.contains("diffsol.backend=faer-sparse"), "{m}"),
+                other => panic!("{b:?}: {:?}", other.map(|_| ())),
+            }
+        }
+        // On the sparse backend the band is passed as the pattern: y(1) = e^-1 (closed form).
+        let opts = Options::new(1e-8, 1e-10);
+        let mut s = make(Diagonal(n), DiffsolMethod::Bdf, DiffsolBackend::FaerSparse, &vec![1.0; n], opts).unwrap();
+        integrate_to(&mut s, 1.0).unwrap();
+        let exact = (-1.0f64).exp();
+        assert!(s.y().iter().all(|&y| (y - exact).abs() < 1e-6), "{}", s.y()[0]);
     }
 
     /// A right-hand side that becomes NaN for t > 0.5.
