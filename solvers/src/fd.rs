@@ -189,19 +189,26 @@ mod tests {
         }
     }
 
+    /// The finite-difference Jacobian of `p` at `y_i = 0.3 + 0.1 i`, in the storage
+    /// `p` declares, with the work it took.
+    fn differenced<P: OdeProblem>(p: &P) -> (Vec<f64>, DenseMatrix, Stats) {
+        let n = p.dim();
+        let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
+        let mut f0 = vec![0.0; n];
+        p.rhs(0.0, &y, &mut f0);
+        let mut jac = DenseMatrix::with_structure(n, &p.jacobian_structure());
+        let mut stats = Stats::default();
+        jacobian(p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
+        (y, jac, stats)
+    }
+
     /// Grouped (coloured) differences on band storage agree with the exact Jacobian
     /// (differentiated by hand) in every band entry, with one RHS call per group of
     /// `lower + upper + 1 = 4` columns instead of one per column.
     #[test]
     fn coloured_differences_match_the_exact_band_jacobian() {
         let n = 11;
-        let p = Banded(n);
-        let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
-        let mut f0 = vec![0.0; n];
-        p.rhs(0.0, &y, &mut f0);
-        let mut jac = DenseMatrix::with_structure(n, &p.jacobian_structure());
-        let mut stats = Stats::default();
-        jacobian(&p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
+        let (y, mut jac, stats) = differenced(&Banded(n));
         assert_eq!(stats.rhs_evals, 4);
         for i in 0..n {
             for j in 0..n {
@@ -251,13 +258,8 @@ mod tests {
     fn coloured_differences_match_the_exact_sparse_jacobian() {
         let n = 12;
         let entries = (0..n).flat_map(|i| [(i, (i + n - 1) % n), (i, (i + 1) % n)]);
-        let p = Ring(std::sync::Arc::new(crate::sparse::SparsityPattern::new(n, entries).unwrap()));
-        let y: Vec<f64> = (0..n).map(|i| 0.3 + 0.1 * i as f64).collect();
-        let mut f0 = vec![0.0; n];
-        p.rhs(0.0, &y, &mut f0);
-        let mut jac = DenseMatrix::with_structure(n, &p.jacobian_structure());
-        let mut stats = Stats::default();
-        jacobian(&p, 0.0, &y, &f0, &mut jac, &mut vec![0.0; n], &mut vec![0.0; n], &mut stats);
+        let (y, mut jac, stats) =
+            differenced(&Ring(std::sync::Arc::new(crate::sparse::SparsityPattern::new(n, entries).unwrap())));
         assert_eq!(stats.rhs_evals, 3);
         for i in 0..n {
             for j in 0..n {

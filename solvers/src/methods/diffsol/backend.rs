@@ -98,6 +98,16 @@ impl Backend for Nalgebra {
     }
 }
 
+/// The entries of a faer vector (one column), shared by the dense and sparse faer backends.
+fn faer_slice(v: &FaerVec<f64>) -> &[f64] {
+    v.inner().col_as_slice(0)
+}
+
+/// The entries of a faer vector, mutable.
+fn faer_slice_mut(v: &mut FaerVec<f64>) -> &mut [f64] {
+    v.inner_mut().col_as_slice_mut(0)
+}
+
 impl Backend for Faer {
     const KIND: DiffsolBackend = DiffsolBackend::Faer;
     const SPARSE: bool = false;
@@ -108,10 +118,10 @@ impl Backend for Faer {
     type Cell = FaerCell;
 
     fn slice(v: &Self::V) -> &[f64] {
-        v.inner().col_as_slice(0)
+        faer_slice(v)
     }
     fn slice_mut(v: &mut Self::V) -> &mut [f64] {
-        v.inner_mut().col_as_slice_mut(0)
+        faer_slice_mut(v)
     }
     fn sparsity(_: &Storage) -> Option<<Self::M as Matrix>::Sparsity> {
         None
@@ -135,10 +145,10 @@ impl Backend for FaerSparse {
     type Cell = FaerSparseCell;
 
     fn slice(v: &Self::V) -> &[f64] {
-        v.inner().col_as_slice(0)
+        faer_slice(v)
     }
     fn slice_mut(v: &mut Self::V) -> &mut [f64] {
-        v.inner_mut().col_as_slice_mut(0)
+        faer_slice_mut(v)
     }
     fn sparsity(storage: &Storage) -> Option<<Self::M as Matrix>::Sparsity> {
         let Storage::Sparse(p) = storage else { return None };
