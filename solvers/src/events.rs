@@ -94,6 +94,38 @@ pub struct EventLocator {
     evaluations: usize,
 }
 
+/// The earliest secant estimate in `(t0, t1)` of a crossing of one of `set`'s
+/// functions (in its direction) between `(t0, y0)` and `(t1, y1)`: the body of
+/// [`OdeProblem::crossing_in_step`](crate::OdeProblem::crossing_in_step) for a hybrid
+/// system. A function that is zero at `t0` (the switch just made) does not count.
+/// `scratch` holds the two sets of values.
+pub fn secant_crossing<E: EventSet + ?Sized>(
+    set: &E,
+    t0: f64,
+    y0: &[f64],
+    t1: f64,
+    y1: &[f64],
+    scratch: &mut Vec<f64>,
+) -> Option<f64> {
+    let m = set.event_count();
+    if m == 0 {
+        return None;
+    }
+    scratch.resize(2 * m, 0.0);
+    let (g0, g1) = scratch.split_at_mut(m);
+    set.eval_events(t0, y0, g0);
+    set.eval_events(t1, y1, g1);
+    let mut first: Option<f64> = None;
+    for i in 0..m {
+        let (a, b) = (g0[i], g1[i]);
+        if a != 0.0 && a.is_finite() && b.is_finite() && crosses(set.direction(i), a, b) {
+            let t = t0 + (t1 - t0) * (a / (a - b));
+            first = Some(first.map_or(t, |f| f.min(t)));
+        }
+    }
+    first.filter(|&t| t > t0 && t < t1)
+}
+
 /// Time tolerance at `t`: a few units in the last place.
 fn time_tol(t: f64) -> f64 {
     4.0 * f64::EPSILON * t.abs().max(f64::MIN_POSITIVE)

@@ -37,6 +37,7 @@
 pub mod band;
 pub mod builder;
 mod control;
+mod crossing;
 pub mod error;
 pub mod events;
 mod fd;

@@ -237,6 +237,24 @@ pub trait OdeProblem {
     fn nonnegative_components(&self) -> Vec<bool> {
         vec![false; self.dim()]
     }
+
+    /// The earliest time in `(t0, t1)` at which an attempted step from `(t0, y0)` to
+    /// `(t1, y1)` crosses a surface where the vector field is not smooth (a hybrid
+    /// system's guard, where it will switch), estimated by the secant; `None` if it
+    /// crosses none or the problem does not say (the default).
+    ///
+    /// A one-step method (Rosenbrock, explicit RK, radau5) whose step was rejected
+    /// asks it and retries to end just past that time, so that the switch falls inside the accepted step, where the event
+    /// locator finds it. Without it, the error of a step that contains a kink of `f`
+    /// falls only like `h²` as the step shrinks, while a controller shrinks it by
+    /// `err^(-1/(p+1))`: several rejections per switch (1.7 per switch on the
+    /// Burridge–Knopoff chain, docs/performance.md). Hybrid systems implement it with
+    /// [`crate::events::secant_crossing`] over their guards; `scratch` is the caller's
+    /// buffer, reused so that a long run does not allocate.
+    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+        let _ = (t0, y0, t1, y1, scratch);
+        None
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
@@ -270,6 +288,9 @@ impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
     fn nonnegative_components(&self) -> Vec<bool> {
         (**self).nonnegative_components()
     }
+    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+        (**self).crossing_in_step(t0, y0, t1, y1, scratch)
+    }
 }
 
 impl<P: OdeProblem + ?Sized> OdeProblem for &P {
@@ -302,5 +323,8 @@ impl<P: OdeProblem + ?Sized> OdeProblem for &P {
     }
     fn nonnegative_components(&self) -> Vec<bool> {
         (**self).nonnegative_components()
+    }
+    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+        (**self).crossing_in_step(t0, y0, t1, y1, scratch)
     }
 }

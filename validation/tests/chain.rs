@@ -163,3 +163,101 @@ fn banded_sparse_and_dense_give_the_same_chain_trajectory() {
         }
     }
 }
+
+/// The chain without its declared guard crossings (`OdeProblem::crossing_in_step`
+/// left at its default), to measure what the declaration saves.
+#[derive(Clone)]
+struct Undeclared(Chain);
+
+impl stickslip_solvers::OdeProblem for Undeclared {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy);
+    }
+    fn jacobian_structure(&self) -> stickslip_solvers::JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut stickslip_solvers::DenseMatrix) -> bool {
+        self.0.jacobian(t, y, jac)
+    }
+    fn is_autonomous(&self) -> bool {
+        self.0.is_autonomous()
+    }
+}
+
+impl stickslip_solvers::EventSet for Undeclared {
+    fn event_count(&self) -> usize {
+        self.0.event_count()
+    }
+    fn eval_events(&self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.0.eval_events(t, y, g);
+    }
+    fn direction(&self, i: usize) -> stickslip_solvers::Direction {
+        self.0.direction(i)
+    }
+    fn event_contact(&self, i: usize) -> usize {
+        self.0.event_contact(i)
+    }
+}
+
+impl HybridSystem for Undeclared {
+    type Mode = ContactMode;
+    fn mode(&self) -> ContactMode {
+        self.0.mode()
+    }
+    fn contact_count(&self) -> usize {
+        self.0.contact_count()
+    }
+    fn contact_mode(&self, k: usize) -> ContactMode {
+        self.0.contact_mode(k)
+    }
+    fn initialize(&mut self, t: f64, y: &mut [f64]) -> stickslip_solvers::Result<()> {
+        self.0.initialize(t, y)
+    }
+    fn transition(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        fired: &[usize],
+    ) -> stickslip_solvers::Result<stickslip_solvers::Transition<ContactMode>> {
+        self.0.transition(t, y, fired)
+    }
+}
+
+/// The end of a slip is a kink of the vector field (the friction law continued past
+/// rest at its value there, `FrictionLaw::branch`), on the guard `v = 0`. A step
+/// across it is retried to end just past the guard's secant crossing, where the
+/// switch is located, instead of shrinking by the controller's `err^(-1/(p+1))`
+/// while its error falls only like `h²` (docs/performance.md §6). Measured on 50
+/// blocks to t = 100 at rtol 1e-6 (the runs are different trajectories of a chaotic
+/// system, so only the work per switch compares): step attempts per switch, without
+/// → with the declaration, rodas5p 4.95 → 3.82, radau5 6.27 → 5.35. The test asks
+/// for a tenth fewer; without the retry rule the two runs would take the same steps.
+#[test]
+fn declared_crossings_save_step_attempts_at_slip_ends() {
+    let n = 50;
+    let chain = Chain::new(params(n, 0.01)).unwrap();
+    let y0: Vec<f64> = (0..2 * n).map(|i| if i % 2 == 0 { -0.002 * uniform(9, (i / 2) as u64) } else { 0.0 }).collect();
+    for method in ["rodas5p", "radau5"] {
+        let per_switch = |hook: bool| {
+            let opts = Options::new(1e-6, 1e-9).with_max_steps(1_000_000);
+            let hybrid = HybridOptions { sample_switches: false, ..HybridOptions::default() };
+            let (switches, stats) = if hook {
+                let mut s = registry::build(method, chain.clone(), 0.0, &y0, opts).unwrap();
+                let run = run_hybrid(&mut s, 100.0, &[], &hybrid).unwrap();
+                (run.switches.len(), *s.stats())
+            } else {
+                let mut s = registry::build(method, Undeclared(chain.clone()), 0.0, &y0, opts).unwrap();
+                let run = run_hybrid(&mut s, 100.0, &[], &hybrid).unwrap();
+                (run.switches.len(), *s.stats())
+            };
+            assert!(switches >= 200, "{method}: {switches} switches");
+            (stats.steps + stats.rejected) as f64 / switches as f64
+        };
+        let (with, without) = (per_switch(true), per_switch(false));
+        eprintln!("{method}: {with:.2} step attempts per switch with the crossings declared, {without:.2} without");
+        assert!(with < 0.9 * without, "{method}: {with:.2} attempts per switch, {without:.2} without");
+    }
+}

@@ -33,6 +33,7 @@ pub static TABLEAUS: &[(&ErkTableau, &str)] =
     &[(&dopri5::DOPRI5, "Dormand-Prince 5(4), FSAL, non-stiff reference"), (&tsit5::TSIT5, "Tsitouras 5(4), FSAL")];
 
 use crate::control::PiController;
+use crate::crossing::CrossingRetry;
 use crate::error::{Result, SolverError};
 use crate::initial_step::initial_step;
 use crate::norm::ErrorWeights;
@@ -99,6 +100,7 @@ pub struct Erk<P> {
     stiffness: StiffnessCount,
     weights: ErrorWeights,
     controller: PiController,
+    crossing: CrossingRetry,
     stats: Stats,
     steps_this_run: usize,
 }
@@ -173,6 +175,7 @@ impl<P: OdeProblem> Erk<P> {
             y_stiff: vec![0.0; if erk_opts.detect_stiffness { n } else { 0 }],
             stiffness: StiffnessCount::default(),
             controller: PiController::default(),
+            crossing: CrossingRetry::default(),
             stats: Stats::default(),
             steps_this_run: 0,
         };
@@ -235,6 +238,7 @@ impl<P: OdeProblem> Erk<P> {
         self.h_last = 0.0;
         self.y_prev.copy_from_slice(&self.y);
         self.controller.reset();
+        self.crossing.reset();
         self.steps_this_run = 0;
         self.eval(t0, 0, false);
         if !all_finite(&self.k[..self.n]) {
@@ -356,9 +360,15 @@ impl<P: OdeProblem> Stepper for Erk<P> {
                         return Err(SolverError::NonFinite { t: self.t });
                     }
                 }
-                self.h = h * self.controller.reject(err, k_exp);
+                let h_controller = h * self.controller.reject(err, k_exp);
+                self.h = if err.is_finite() {
+                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller)
+                } else {
+                    h_controller
+                };
                 continue;
             }
+            self.crossing.reset();
             if self.erk_opts.detect_stiffness {
                 self.stiffness_test(h)?;
             }

@@ -134,6 +134,7 @@ pub mod coefficients;
 
 use coefficients::{ALPHA, BETA, C, DD, GAMMA, T, TI};
 
+use crate::crossing::CrossingRetry;
 use crate::error::{Result, SolverError};
 use crate::fd;
 use crate::initial_step::initial_step;
@@ -260,6 +261,8 @@ pub struct Radau5<P> {
     first: bool,
     /// The last attempt was rejected.
     last_rejected: bool,
+    /// Retries that end just past a crossed guard.
+    crossing: CrossingRetry,
     /// Predictive controller: accepted steps since the restart, last accepted `h`, `err`.
     accepted_run: usize,
     h_acc: f64,
@@ -347,6 +350,7 @@ impl<P: OdeProblem> Radau5<P> {
             have_history: false,
             first: true,
             last_rejected: false,
+            crossing: CrossingRetry::default(),
             accepted_run: 0,
             h_acc: 0.0,
             err_acc: 1e-2,
@@ -370,6 +374,7 @@ impl<P: OdeProblem> Radau5<P> {
         self.have_history = false;
         self.first = true;
         self.last_rejected = false;
+        self.crossing.reset();
         self.jac_valid = false;
         self.jac_fresh = false;
         self.lu_h = f64::NAN;
@@ -830,7 +835,12 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             if !fixed && err >= 1.0 {
                 self.stats.rejected += 1;
                 self.stats.error_test_failures += 1;
-                self.h = if self.first { 0.1 * h } else { h / quot };
+                let h_controller = if self.first { 0.1 * h } else { h / quot };
+                self.h = if err.is_finite() {
+                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller)
+                } else {
+                    h_controller
+                };
                 self.last_rejected = true;
                 if !self.jac_fresh {
                     self.jac_valid = false;
@@ -860,6 +870,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
             self.t = if hits_stop { self.t_stop.unwrap_or(self.t + h) } else { self.t + h };
             self.first = false;
             self.last_rejected = false;
+            self.crossing.reset();
             self.jac_fresh = false;
             self.problem.rhs(self.t, &self.y, &mut self.f0);
             self.stats.rhs_evals += 1;

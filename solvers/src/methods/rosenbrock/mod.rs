@@ -29,6 +29,7 @@ pub static TABLEAUS: &[(&RosenbrockTableau, &str)] = &[
 ];
 
 use crate::control::PiController;
+use crate::crossing::CrossingRetry;
 use crate::error::{Result, SolverError};
 use crate::fd;
 use crate::initial_step::initial_step;
@@ -66,6 +67,7 @@ pub struct Rosenbrock<P> {
     lu: Lu,
     weights: ErrorWeights,
     controller: PiController,
+    crossing: CrossingRetry,
     /// `f0`, `dfdt` and `jac` belong to the current `(t, y)`.
     derivatives_current: bool,
     stats: Stats,
@@ -108,6 +110,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
             lu: Lu::with_storage(n, &storage),
             weights,
             controller: PiController::default(),
+            crossing: CrossingRetry::default(),
             derivatives_current: false,
             stats: Stats::default(),
             steps_this_run: 0,
@@ -128,6 +131,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
         self.h_last = 0.0;
         self.y_prev.copy_from_slice(&self.y);
         self.controller.reset();
+        self.crossing.reset();
         self.derivatives_current = false;
         self.steps_this_run = 0;
         self.problem.rhs(t0, &self.y, &mut self.f0);
@@ -330,10 +334,16 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
                         return Err(SolverError::NonFinite { t: self.t });
                     }
                 }
-                self.h = h * self.controller.reject(err, k);
+                let h_controller = h * self.controller.reject(err, k);
+                self.h = if err.is_finite() {
+                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller)
+                } else {
+                    h_controller
+                };
                 continue;
             }
             // Accept.
+            self.crossing.reset();
             self.stats.steps += 1;
             self.t_prev = self.t;
             self.h_last = h;
