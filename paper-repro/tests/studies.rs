@@ -244,10 +244,10 @@ fn work_precision_skips_explicit_methods_on_daes_and_computes_references() {
 }
 
 /// diffsol's sparse backend (`diffsol-native-faer-sparse`: faer's sparse LU over the
-/// band BRUSS declares) takes the same steps as its dense default (nalgebra) and
-/// reaches the same accuracy, so the pattern handed to diffsol holds every nonzero
-/// (a missing one would change the Newton iteration and the steps). Expected value:
-/// diffsol's own dense run.
+/// pattern diffsol detects from the `J v` closure, as for its own users) takes the
+/// same steps as its dense default (nalgebra) and reaches the same accuracy, so the
+/// sparse run loses no nonzero of BRUSS's Jacobian (a missing one would change the
+/// Newton iteration and the steps). Expected value: diffsol's own dense run.
 #[test]
 fn work_precision_runs_diffsol_on_its_sparse_backend() {
     let dir = scratch("wp-sparse");
