@@ -109,7 +109,14 @@ impl Model for Belt {
 
 impl OdeProblem for Belt {
     /// The first guard the step crosses: a rejected step retries to end just past it.
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut stickslip_solvers::events::GuardScratch,
+    ) -> Option<f64> {
         stickslip_solvers::events::secant_crossing(self, t0, y0, t1, y1, scratch)
     }
 

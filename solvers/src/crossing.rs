@@ -3,7 +3,9 @@
 //! where the event locator finds it, instead of being approached by rejections whose
 //! error falls only like `h²`.
 
+use crate::events::GuardScratch;
 use crate::problem::OdeProblem;
+use crate::stats::Stats;
 
 /// How far past the estimated crossing the retry ends, as a fraction of the way to
 /// it: the part of the step beyond a kink costs an error of order `(that part)²`,
@@ -21,7 +23,7 @@ const CEILING: f64 = 0.9;
 /// The retry rule of one integrator, with the scratch the guards are evaluated into.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct CrossingRetry {
-    scratch: Vec<f64>,
+    scratch: GuardScratch,
     /// The last retry was cut at a crossing: a second rejection in a row is then not
     /// explained by the crossing alone, and the controller's step is taken if it is
     /// shorter.
@@ -30,7 +32,9 @@ pub(crate) struct CrossingRetry {
 
 impl CrossingRetry {
     /// The step to retry after rejecting the step `h` from `(t, y)` that ended at
-    /// `y_try`, for which the controller proposes `h_controller`.
+    /// `y_try`, for which the controller proposes `h_controller`; the guard
+    /// evaluations it takes are counted in `stats`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn retry<P: OdeProblem + ?Sized>(
         &mut self,
         problem: &P,
@@ -39,8 +43,12 @@ impl CrossingRetry {
         h: f64,
         y_try: &[f64],
         h_controller: f64,
+        stats: &mut Stats,
     ) -> f64 {
-        let Some(tc) = problem.crossing_in_step(t, y, t + h, y_try, &mut self.scratch) else {
+        let before = self.scratch.evaluations();
+        let crossing = problem.crossing_in_step(t, y, t + h, y_try, &mut self.scratch);
+        stats.guard_evals += self.scratch.evaluations() - before;
+        let Some(tc) = crossing else {
             self.cut = false;
             return h_controller;
         };
@@ -71,7 +79,14 @@ mod tests {
         fn rhs(&self, _: f64, _: &[f64], dy: &mut [f64]) {
             dy[0] = 0.0;
         }
-        fn crossing_in_step(&self, t0: f64, _: &[f64], t1: f64, _: &[f64], _: &mut Vec<f64>) -> Option<f64> {
+        fn crossing_in_step(
+            &self,
+            t0: f64,
+            _: &[f64],
+            t1: f64,
+            _: &[f64],
+            _: &mut crate::events::GuardScratch,
+        ) -> Option<f64> {
             self.0.filter(|&t| t > t0 && t < t1)
         }
     }
@@ -81,16 +96,16 @@ mod tests {
         let mut r = CrossingRetry::default();
         let y = [0.0];
         // No crossing: the controller's step.
-        assert_eq!(r.retry(&Crossing(None), 0.0, &y, 1.0, &y, 0.3), 0.3);
+        assert_eq!(r.retry(&Crossing(None), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), 0.3);
         // A crossing at 0.5: just past it (1/64 of the way beyond), longer than the
         // controller's 0.3 ...
-        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 1.0, &y, 0.3), 0.5 * (1.0 + PAST));
+        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), 0.5 * (1.0 + PAST));
         // ... but a second rejection in a row takes the controller's step if shorter.
-        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 0.5 * (1.0 + PAST), &y, 0.2), 0.2);
+        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 0.5 * (1.0 + PAST), &y, 0.2, &mut Stats::default()), 0.2);
         r.reset();
         // Bounded: at least FLOOR and at most CEILING of the rejected step.
-        assert_eq!(r.retry(&Crossing(Some(1e-9)), 0.0, &y, 1.0, &y, 0.3), FLOOR);
+        assert_eq!(r.retry(&Crossing(Some(1e-9)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), FLOOR);
         r.reset();
-        assert_eq!(r.retry(&Crossing(Some(0.999)), 0.0, &y, 1.0, &y, 0.3), CEILING);
+        assert_eq!(r.retry(&Crossing(Some(0.999)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), CEILING);
     }
 }

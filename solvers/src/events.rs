@@ -94,25 +94,43 @@ pub struct EventLocator {
     evaluations: usize,
 }
 
+/// The buffer a method lends to [`OdeProblem::crossing_in_step`](crate::OdeProblem::crossing_in_step),
+/// reused over a run, with the number of guard-set evaluations made into it (added to
+/// the run's `event_evals`, so that the count stays honest).
+#[derive(Debug, Default, Clone)]
+pub struct GuardScratch {
+    values: Vec<f64>,
+    evaluations: usize,
+}
+
+impl GuardScratch {
+    /// Evaluations of a guard set made into this buffer so far.
+    #[must_use]
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+}
+
 /// The earliest secant estimate in `(t0, t1)` of a crossing of one of `set`'s
 /// functions (in its direction) between `(t0, y0)` and `(t1, y1)`: the body of
 /// [`OdeProblem::crossing_in_step`](crate::OdeProblem::crossing_in_step) for a hybrid
 /// system. A function that is zero at `t0` (the switch just made) does not count.
-/// `scratch` holds the two sets of values.
+/// Evaluates the set twice into `scratch`.
 pub fn secant_crossing<E: EventSet + ?Sized>(
     set: &E,
     t0: f64,
     y0: &[f64],
     t1: f64,
     y1: &[f64],
-    scratch: &mut Vec<f64>,
+    scratch: &mut GuardScratch,
 ) -> Option<f64> {
     let m = set.event_count();
     if m == 0 {
         return None;
     }
-    scratch.resize(2 * m, 0.0);
-    let (g0, g1) = scratch.split_at_mut(m);
+    scratch.evaluations += 2;
+    scratch.values.resize(2 * m, 0.0);
+    let (g0, g1) = scratch.values.split_at_mut(m);
     set.eval_events(t0, y0, g0);
     set.eval_events(t1, y1, g1);
     let mut first: Option<f64> = None;

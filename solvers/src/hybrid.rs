@@ -127,7 +127,8 @@ pub struct HybridRun<M> {
     /// Time reached (`t_end`, or earlier if a transition stopped the run).
     pub t_final: f64,
     /// Evaluations of the guard functions (each evaluates the whole set of the
-    /// current mode; CVODE's `nge`).
+    /// current mode; CVODE's `nge`): the event locator's, plus the method's own
+    /// checks of rejected steps ([`Stats::guard_evals`](crate::Stats)).
     pub event_evals: usize,
 }
 
@@ -200,6 +201,7 @@ where
         t_final: t0,
         event_evals: 0,
     };
+    let guard_evals_before = stepper.stats().guard_evals;
     let mut next = sample_times.partition_point(|&t| t < t0);
     let mut buf = vec![0.0; n];
     let mut modes_before = Vec::new();
@@ -233,7 +235,7 @@ where
                 Transition::Continue => continue,
                 Transition::Stop => {
                     run.t_final = t;
-                    run.event_evals = locator.evaluations();
+                    run.event_evals = locator.evaluations() + (stepper.stats().guard_evals - guard_evals_before);
                     return Ok((run, watch.into_log()));
                 }
                 Transition::Switch(to) => {
@@ -270,7 +272,7 @@ where
         }
     }
     run.t_final = stepper.t();
-    run.event_evals = locator.evaluations();
+    run.event_evals = locator.evaluations() + (stepper.stats().guard_evals - guard_evals_before);
     Ok((run, watch.into_log()))
 }
 

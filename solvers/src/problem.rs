@@ -251,7 +251,14 @@ pub trait OdeProblem {
     /// Burridge–Knopoff chain, docs/performance.md). Hybrid systems implement it with
     /// [`crate::events::secant_crossing`] over their guards; `scratch` is the caller's
     /// buffer, reused so that a long run does not allocate.
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut crate::events::GuardScratch,
+    ) -> Option<f64> {
         let _ = (t0, y0, t1, y1, scratch);
         None
     }
@@ -288,7 +295,14 @@ impl<P: OdeProblem + ?Sized> OdeProblem for Box<P> {
     fn nonnegative_components(&self) -> Vec<bool> {
         (**self).nonnegative_components()
     }
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut crate::events::GuardScratch,
+    ) -> Option<f64> {
         (**self).crossing_in_step(t0, y0, t1, y1, scratch)
     }
 }
@@ -324,7 +338,14 @@ impl<P: OdeProblem + ?Sized> OdeProblem for &P {
     fn nonnegative_components(&self) -> Vec<bool> {
         (**self).nonnegative_components()
     }
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut crate::events::GuardScratch,
+    ) -> Option<f64> {
         (**self).crossing_in_step(t0, y0, t1, y1, scratch)
     }
 }

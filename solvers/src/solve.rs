@@ -418,7 +418,7 @@ pub fn solve_stepper<S: Stepper + ?Sized>(stepper: &mut S, t_end: f64, opts: &So
         events: roots,
         terminated: end.is_some(),
         stats: *stepper.stats(),
-        event_evals: locator.evaluations(),
+        event_evals: locator.evaluations() + stepper.stats().guard_evals,
     })
 }
 

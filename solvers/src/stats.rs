@@ -25,6 +25,11 @@ pub struct Stats {
     pub newton_iters: usize,
     /// Newton convergence failures (implicit methods only; CVODE's `ncfn`).
     pub newton_failures: usize,
+    /// Evaluations of the guard set made by the method itself: a rejected step that
+    /// asks the problem for a crossing (`OdeProblem::crossing_in_step`) evaluates
+    /// the guards at both its ends. The event locator's own evaluations are counted
+    /// by the drivers, which add these (`HybridRun::event_evals`).
+    pub guard_evals: usize,
 }
 
 impl Stats {
@@ -40,5 +45,6 @@ impl Stats {
         self.newton_iters += other.newton_iters;
         self.newton_failures += other.newton_failures;
         self.error_test_failures += other.error_test_failures;
+        self.guard_evals += other.guard_evals;
     }
 }

@@ -254,7 +254,14 @@ fn tangential(rate: f64, norm: f64) -> bool {
 
 impl<H: HybridSystem> OdeProblem for Variational<H> {
     /// The base system's first guard crossing, from the state part.
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut crate::events::GuardScratch,
+    ) -> Option<f64> {
         self.base.crossing_in_step(t0, &y0[..self.n], t1, &y1[..self.n], scratch)
     }
 

@@ -2,7 +2,7 @@
 //! (`OdeProblem::crossing_in_step`, `events::secant_crossing`): checked on a problem
 //! whose vector field has a kink on its guard, with a closed-form switch time.
 
-use stickslip_solvers::events::secant_crossing;
+use stickslip_solvers::events::{secant_crossing, GuardScratch};
 use stickslip_solvers::{
     registry, run_hybrid, Direction, EventSet, HybridOptions, HybridSystem, OdeProblem, Options, Stats, Transition,
 };
@@ -28,7 +28,14 @@ impl OdeProblem for Slide {
     fn is_autonomous(&self) -> bool {
         true
     }
-    fn crossing_in_step(&self, t0: f64, y0: &[f64], t1: f64, y1: &[f64], scratch: &mut Vec<f64>) -> Option<f64> {
+    fn crossing_in_step(
+        &self,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        y1: &[f64],
+        scratch: &mut stickslip_solvers::events::GuardScratch,
+    ) -> Option<f64> {
         if self.hook {
             secant_crossing(self, t0, y0, t1, y1, scratch)
         } else {
@@ -90,11 +97,13 @@ fn secant_crossing_finds_the_first_crossing_in_its_direction() {
             [Direction::Rising, Direction::Falling, Direction::Both][i]
         }
     }
-    let mut scratch = Vec::new();
+    let mut scratch = GuardScratch::default();
     let t = secant_crossing(&Three, 1.0, &[0.5], 3.0, &[2.5], &mut scratch).unwrap();
     assert!((t - 1.5).abs() < 1e-15, "{t}");
     // Backwards along the same path nothing crosses in its direction.
     assert_eq!(secant_crossing(&Three, 1.0, &[2.5], 3.0, &[0.5], &mut scratch), None);
+    // Each call evaluated the set at both ends, and says so.
+    assert_eq!(scratch.evaluations(), 4);
 }
 
 /// The stop times are the closed form's with and without the declaration, and the

@@ -254,6 +254,8 @@ fn declared_crossings_save_step_attempts_at_slip_ends() {
                 (run.switches.len(), *s.stats())
             };
             assert!(switches >= 200, "{method}: {switches} switches");
+            // The retries' guard evaluations are counted, and only where they happen.
+            assert_eq!(stats.guard_evals > 0, hook, "{method}: {} guard evaluations", stats.guard_evals);
             (stats.steps + stats.rejected) as f64 / switches as f64
         };
         let (with, without) = (per_switch(true), per_switch(false));

@@ -78,6 +78,7 @@ fn predicted(n_steps: usize, s: usize, extra_rhs_per_step: usize) -> Stats {
         newton_iters: 0,
         newton_failures: 0,
         error_test_failures: 0,
+        guard_evals: 0,
     }
 }
 

@@ -362,7 +362,7 @@ impl<P: OdeProblem> Stepper for Erk<P> {
                 }
                 let h_controller = h * self.controller.reject(err, k_exp);
                 self.h = if err.is_finite() {
-                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller)
+                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller, &mut self.stats)
                 } else {
                     h_controller
                 };

@@ -837,7 +837,7 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
                 self.stats.error_test_failures += 1;
                 let h_controller = if self.first { 0.1 * h } else { h / quot };
                 self.h = if err.is_finite() {
-                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller)
+                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller, &mut self.stats)
                 } else {
                     h_controller
                 };
