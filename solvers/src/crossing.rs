@@ -32,8 +32,9 @@ pub(crate) struct CrossingRetry {
 
 impl CrossingRetry {
     /// The step to retry after rejecting the step `h` from `(t, y)` that ended at
-    /// `y_try`, for which the controller proposes `h_controller`; the guard
-    /// evaluations it takes are counted in `stats`.
+    /// `y_try` with error norm `err`, for which the controller proposes
+    /// `h_controller`; the guard evaluations it takes are counted in `stats`. A
+    /// non-finite `err` says nothing about where a guard is: the controller's step.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn retry<P: OdeProblem + ?Sized>(
         &mut self,
@@ -42,9 +43,13 @@ impl CrossingRetry {
         y: &[f64],
         h: f64,
         y_try: &[f64],
+        err: f64,
         h_controller: f64,
         stats: &mut Stats,
     ) -> f64 {
+        if !err.is_finite() {
+            return h_controller;
+        }
         let before = self.scratch.evaluations();
         let crossing = problem.crossing_in_step(t, y, t + h, y_try, &mut self.scratch);
         stats.guard_evals += self.scratch.evaluations() - before;
@@ -96,16 +101,25 @@ mod tests {
         let mut r = CrossingRetry::default();
         let y = [0.0];
         // No crossing: the controller's step.
-        assert_eq!(r.retry(&Crossing(None), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), 0.3);
+        assert_eq!(r.retry(&Crossing(None), 0.0, &y, 1.0, &y, 2.0, 0.3, &mut Stats::default()), 0.3);
         // A crossing at 0.5: just past it (1/64 of the way beyond), longer than the
         // controller's 0.3 ...
-        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), 0.5 * (1.0 + PAST));
+        assert_eq!(
+            r.retry(&Crossing(Some(0.5)), 0.0, &y, 1.0, &y, 2.0, 0.3, &mut Stats::default()),
+            0.5 * (1.0 + PAST)
+        );
         // ... but a second rejection in a row takes the controller's step if shorter.
-        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 0.5 * (1.0 + PAST), &y, 0.2, &mut Stats::default()), 0.2);
+        assert_eq!(
+            r.retry(&Crossing(Some(0.5)), 0.0, &y, 0.5 * (1.0 + PAST), &y, 2.0, 0.2, &mut Stats::default()),
+            0.2
+        );
         r.reset();
         // Bounded: at least FLOOR and at most CEILING of the rejected step.
-        assert_eq!(r.retry(&Crossing(Some(1e-9)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), FLOOR);
+        assert_eq!(r.retry(&Crossing(Some(1e-9)), 0.0, &y, 1.0, &y, 2.0, 0.3, &mut Stats::default()), FLOOR);
         r.reset();
-        assert_eq!(r.retry(&Crossing(Some(0.999)), 0.0, &y, 1.0, &y, 0.3, &mut Stats::default()), CEILING);
+        assert_eq!(r.retry(&Crossing(Some(0.999)), 0.0, &y, 1.0, &y, 2.0, 0.3, &mut Stats::default()), CEILING);
+        // A non-finite error norm: the controller's step, the crossing not asked.
+        r.reset();
+        assert_eq!(r.retry(&Crossing(Some(0.5)), 0.0, &y, 1.0, &y, f64::NAN, 0.3, &mut Stats::default()), 0.3);
     }
 }

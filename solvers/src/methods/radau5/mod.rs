@@ -836,11 +836,16 @@ impl<P: OdeProblem> Stepper for Radau5<P> {
                 self.stats.rejected += 1;
                 self.stats.error_test_failures += 1;
                 let h_controller = if self.first { 0.1 * h } else { h / quot };
-                self.h = if err.is_finite() {
-                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller, &mut self.stats)
-                } else {
-                    h_controller
-                };
+                self.h = self.crossing.retry(
+                    &self.problem,
+                    self.t,
+                    &self.y,
+                    h,
+                    &self.y_new,
+                    err,
+                    h_controller,
+                    &mut self.stats,
+                );
                 self.last_rejected = true;
                 if !self.jac_fresh {
                     self.jac_valid = false;

@@ -335,11 +335,16 @@ impl<P: OdeProblem> Stepper for Rosenbrock<P> {
                     }
                 }
                 let h_controller = h * self.controller.reject(err, k);
-                self.h = if err.is_finite() {
-                    self.crossing.retry(&self.problem, self.t, &self.y, h, &self.y_new, h_controller, &mut self.stats)
-                } else {
-                    h_controller
-                };
+                self.h = self.crossing.retry(
+                    &self.problem,
+                    self.t,
+                    &self.y,
+                    h,
+                    &self.y_new,
+                    err,
+                    h_controller,
+                    &mut self.stats,
+                );
                 continue;
             }
             // Accept.
