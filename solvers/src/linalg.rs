@@ -33,18 +33,23 @@ pub const MAX_DENSE_DIM: usize = 4096;
 /// Refuses dense `n × n` matrices beyond [`MAX_DENSE_DIM`] before they are allocated
 /// (an allocation failure would abort the process).
 ///
+/// `remedy` says what would let the caller run the problem (the message ends with it).
+///
 /// # Errors
 /// [`crate::SolverError::InvalidProblem`] saying what it would cost.
-pub fn check_dense_size(n: usize, who: &str) -> crate::Result<()> {
+pub fn check_dense_size(n: usize, who: &str, remedy: &str) -> crate::Result<()> {
     if n > MAX_DENSE_DIM {
         return Err(crate::SolverError::InvalidProblem(format!(
             "{who} would hold dense {n} x {n} matrices ({:.0} MB each); the limit is {MAX_DENSE_DIM} unknowns \
-             (declare a banded or sparse Jacobian structure for larger problems)",
+             ({remedy})",
             (n as f64).powi(2) * 8.0 / 1e6
         )));
     }
     Ok(())
 }
+
+/// The setting with which our methods use a declared structure.
+pub const USES_STRUCTURE: &str = "linear_solver=auto";
 
 /// How an `n × n` matrix is stored: every entry, a band, or a sparsity pattern.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -88,10 +93,18 @@ impl Storage {
     /// The storage for `problem` with `solver`, checked: a declared pattern of the
     /// problem's dimension, a dense matrix within [`MAX_DENSE_DIM`], a dense mass
     /// matrix inside the structure (the iteration matrix `αM - J` is stored in it).
+    /// `uses_structure` names the caller's setting that would use a declared
+    /// structure, for the refusal of a problem that declares one and is too large
+    /// for the dense storage `solver` asks for.
     ///
     /// # Errors
     /// [`crate::SolverError::InvalidProblem`] naming what does not fit.
-    pub fn for_problem<P: OdeProblem + ?Sized>(problem: &P, solver: LinearSolver, who: &str) -> crate::Result<Self> {
+    pub fn for_problem<P: OdeProblem + ?Sized>(
+        problem: &P,
+        solver: LinearSolver,
+        who: &str,
+        uses_structure: &str,
+    ) -> crate::Result<Self> {
         let n = problem.dim();
         let structure = problem.jacobian_structure();
         if let JacobianStructure::Sparse(p) = &structure {
@@ -105,7 +118,17 @@ impl Storage {
         let storage = Self::resolve(&structure, solver, n);
         // A dense declaration stored sparse is a full pattern: as large as dense.
         if storage == Self::Dense || structure == JacobianStructure::Dense {
-            check_dense_size(n, who)?;
+            let remedy = match (&structure, solver) {
+                (JacobianStructure::Dense, _) => {
+                    format!(
+                        "declare a banded or sparse Jacobian structure for larger problems; {uses_structure} uses it"
+                    )
+                }
+                (_, LinearSolver::Dense) => format!("the problem declares a structure: {uses_structure} takes it"),
+                // Only a declared band as wide as the matrix resolves to dense here.
+                _ => "the declared band is as wide as the matrix; linear_solver=sparse stores it as a pattern".into(),
+            };
+            check_dense_size(n, who, &remedy)?;
         }
         // (A dense mass matrix of the wrong size is the method's own error to report.)
         if let (false, MassMatrix::Dense(m)) = (storage == Self::Dense, problem.mass()) {
@@ -578,6 +601,51 @@ impl Lu {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A problem of dimension `n` that declares `structure` (only the declaration is used).
+    struct Declared(usize, JacobianStructure);
+    impl OdeProblem for Declared {
+        fn dim(&self) -> usize {
+            self.0
+        }
+        fn rhs(&self, _: f64, _: &[f64], dy: &mut [f64]) {
+            dy.fill(0.0);
+        }
+        fn jacobian_structure(&self) -> JacobianStructure {
+            self.1.clone()
+        }
+    }
+
+    fn refusal(n: usize, structure: JacobianStructure, solver: LinearSolver) -> String {
+        match Storage::for_problem(&Declared(n, structure), solver, "m", "setting=s") {
+            Err(crate::SolverError::InvalidProblem(m)) => m,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_refusal_of_dense_storage_names_what_would_take_the_problem() {
+        let n = MAX_DENSE_DIM + 1;
+        let diagonal = JacobianStructure::Banded { lower: 0, upper: 0 };
+        // Declared but forced dense: the caller's setting takes it, nothing to declare.
+        let m = refusal(n, diagonal.clone(), LinearSolver::Dense);
+        assert!(m.contains("declares a structure: setting=s takes it") && !m.contains("declare a"), "{m}");
+        assert_eq!(
+            Storage::for_problem(&Declared(n, diagonal), LinearSolver::Auto, "m", "s"),
+            Ok(Storage::Band(Band { lower: 0, upper: 0 }))
+        );
+        // Nothing declared: declare a structure.
+        let m = refusal(n, JacobianStructure::Dense, LinearSolver::Auto);
+        assert!(m.contains("declare a banded or sparse Jacobian structure"), "{m}");
+        // A band as wide as the matrix resolves to dense: the pattern is the way out.
+        let wide = JacobianStructure::Banded { lower: n, upper: n };
+        assert!(refusal(n, wide, LinearSolver::Auto).contains("linear_solver=sparse"));
+        // Within the limit every one of them is stored.
+        assert_eq!(
+            Storage::for_problem(&Declared(8, JacobianStructure::Dense), LinearSolver::Auto, "m", "s"),
+            Ok(Storage::Dense)
+        );
+    }
 
     #[test]
     fn determinant_sign_counts_pivots_and_row_swaps() {

@@ -77,9 +77,9 @@ pub use self::backend::{Backend, Faer, FaerSparse, Nalgebra};
 use self::cell::{Problem, Solver, SolverCell};
 use self::equations::{lu_counts, BoxedProblem, CountingLu, Equations, OwnedMass};
 use crate::error::{Result, SolverError};
-use crate::linalg::{DenseMatrix, Lu, Storage, MAX_DENSE_DIM};
+use crate::linalg::{DenseMatrix, Lu, Storage};
 use crate::options::{Atol, DiffsolBackend, LinearSolver, Options};
-use crate::problem::{JacobianStructure, OdeProblem};
+use crate::problem::OdeProblem;
 use crate::stats::Stats;
 use crate::stepper::{check_state, span_to_stop, Stepper};
 
@@ -217,15 +217,7 @@ where
         // Dense matrices on the dense backends, the declared pattern (a band as a
         // pattern) on the sparse one; checked as for our methods (size, pattern).
         let solver = if B::SPARSE { LinearSolver::Sparse } else { LinearSolver::Dense };
-        if !B::SPARSE && n > MAX_DENSE_DIM && problem.jacobian_structure() != JacobianStructure::Dense {
-            // The structure is declared; only this backend cannot use it.
-            return Err(SolverError::InvalidProblem(format!(
-                "{} on a dense diffsol backend would hold {n} x {n} matrices; the limit is {MAX_DENSE_DIM} \
-                 unknowns, and diffsol.backend=faer-sparse takes the problem's declared structure",
-                method.name()
-            )));
-        }
-        let storage = Storage::for_problem(&problem, solver, method.name())?;
+        let storage = Storage::for_problem(&problem, solver, method.name(), "diffsol.backend=faer-sparse")?;
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
         let eqn = Equations::<B>::new(Box::new(problem), mass, y0, storage);

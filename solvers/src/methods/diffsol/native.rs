@@ -177,7 +177,8 @@ pub fn supports<P: OdeProblem + ?Sized>(
         DiffsolBackend::FaerSparse => "native diffsol's sparsity detection",
         DiffsolBackend::Nalgebra | DiffsolBackend::Faer => "native diffsol",
     };
-    crate::linalg::check_dense_size(n, who).map_err(|e| NativeError::Diffsol(e.to_string()))?;
+    let remedy = "the diffsol-* methods on diffsol.backend=faer-sparse take a declared structure";
+    crate::linalg::check_dense_size(n, who, remedy).map_err(|e| NativeError::Diffsol(e.to_string()))?;
     if !problem.jacobian(t0, y0, &mut DenseMatrix::with_structure(n, &problem.jacobian_structure())) {
         return Err(NativeError::NoAnalyticJacobian);
     }
