@@ -75,7 +75,20 @@ const BDF_STRIBECK2: &str = "bdf Newton divergence just after cutting starts (ty
 /// bdf on ROBER-DAE at rtol 1e-12: error-test failures down to h = 2.5e-18 at t = 7.7e-4.
 const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)";
 /// bdf on phase II with the memory law, dae, rtol 1e-6 and 1e-7: 10-600 bounds off.
-const BDF_PAPER_DAE: &str = "bdf with the memory law's held/plateau modes and suppressed z";
+/// Not the suppressed `z` (`bdf.suppress_algebraic=false` ends as far off) and not the
+/// default atol (a scalar atol from 3e-10 to 1e-13 at rtol 1e-6 gives 3e-10 to 1.7e-7
+/// m/s in `v1`, erratically). The reference stays on the held branch until 0.2487 s and
+/// enters the plateau when the holding force `H` reaches the held value `Fh` from below,
+/// asymptotically (`H - Fh` is -2.8e-2 N at 0.224 s). bdf's global error in `H` grows
+/// during the cutting transient after t1 = 0.2 s, from 5e-3 to 3.6e-2 N by 0.224 s
+/// (the chuck's `v1 - v2` off by 1.5e-8 m/s, about seven error weights, times
+/// c2 = 1e7 N s/m), so its `H` reaches `Fh` 25 ms early and `v1` is frozen there,
+/// 2.3e-6 m/s above the reference's later value: an error in `H` of δ moves the frozen
+/// velocity by about δ/(m1 λ) with the held branch's decay rate λ ≈ 170/s.
+/// The one-step methods also enter the plateau before t1 at loose rtol (0.14-0.19 s)
+/// and end close anyway (rodas5p 2.2e-9 m/s at rtol 1e-6, radau5 2e-11 at 1e-5):
+/// radau5's `H` at 1e-5 stays within 2e-5 N of the reference through the transient.
+const BDF_PAPER_DAE: &str = "bdf's holding-force error in the cutting transient moves the plateau entry";
 /// bdf within 1.0-1.25 bounds of the bar on single cells.
 const BDF_MARGINAL: &str = "bdf just above the bound (1.0-1.25x)";
 /// bdf on phase II, memory law, rigid: the error of the trajectory jumps tenfold between
@@ -83,7 +96,9 @@ const BDF_MARGINAL: &str = "bdf just above the bound (1.0-1.25x)";
 /// 1e-6 and 9e-7, 2.4e-5 at 8e-7; rodas5p 5-8e-7 at all of them), so which cells of the
 /// matrix cross the bound moves with rounding: the small LU's reciprocal pivots (a
 /// last-bit change) moved these two cells over it (1.1-4.8x) and seven others below it.
-/// Not diagnosed.
+/// The mechanism is the one of [`BDF_PAPER_DAE`]: every bdf run enters the plateau
+/// before t1 (0.13-0.16 s, against 0.2487 s for the reference), and the final `v1`
+/// depends on where the holding force meets the held value again after t1.
 const BDF_ERRATIC: &str = "bdf global error erratic in the tolerance on phase II rigid (1.1-4.8x)";
 /// rodas5p on Stribeck phase I at rtol 1e-9..1e-11: 1.03-1.2 bounds, where the reference
 /// (rodas5p and radau5 at 1e-13) is itself only checked to one bound.
