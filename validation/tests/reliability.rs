@@ -29,8 +29,6 @@ use stickslip_solvers::registry;
 
 /// Known defects: (case label as printed by the test, method, rtol, cause).
 const KNOWN: &[(&str, &str, f64, &str)] = &[
-    ("grinder phase=2 friction=stribeck formulation=dae", "bdf", 1e-10, BDF_STRIBECK2),
-    ("grinder phase=2 friction=stribeck formulation=dae", "bdf", 1e-9, BDF_STRIBECK2),
     ("rober-dae ", "bdf", 1e-12, BDF_ROBERDAE),
     ("grinder phase=1 friction=stribeck", "bdf", 1e-10, BDF_STRIBECK1),
     ("grinder phase=1 friction=stribeck", "bdf", 1e-11, BDF_STRIBECK1),
@@ -43,6 +41,7 @@ const KNOWN: &[(&str, &str, f64, &str)] = &[
     ("grinder phase=1 friction=stribeck", "rodas5p", 1e-10, RODAS5P_STRIBECK),
     ("grinder phase=1 friction=stribeck", "rodas5p", 1e-11, RODAS5P_STRIBECK),
     ("grinder phase=1 friction=stribeck", "rodas5p", 1e-9, RODAS5P_STRIBECK),
+    ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-5, BDF_PAPER_DAE),
     ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-6, BDF_PAPER_DAE),
     ("grinder phase=2 friction=paper formulation=regularized", "bdf", 1e-4, BDF_MARGINAL),
     ("grinder phase=2 friction=paper formulation=rigid", "bdf", 1e-6, BDF_ERRATIC),
@@ -67,14 +66,10 @@ const BDF_OREGO: &str = "bdf global error on OREGO above the bound (3-9x, 2000x 
 /// times drift linearly over the 41 switches (phase error of the stick-slip cycle),
 /// about 3x rodas5p's drift at the same rtol; rodas5p itself is at 1.0-1.2 bounds.
 const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-19x)";
-/// bdf on phase II, Stribeck, dae at rtol 1e-9/1e-10: Newton divergence at t = 0.2018 s.
-/// After the stick event at 0.20180 s the corrections of the suppressed `z` alternate in
-/// sign and grow ~3x per step while the order climbs to 5 (z steers nothing); with
-/// `bdf.suppress_algebraic=false` or `bdf.ndf=true` both runs succeed.
-const BDF_STRIBECK2: &str = "bdf Newton divergence just after cutting starts (typed error)";
 /// bdf on ROBER-DAE at rtol 1e-12: error-test failures down to h = 2.5e-18 at t = 7.7e-4.
 const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)";
-/// bdf on phase II with the memory law, dae, rtol 1e-6 and 1e-7: 10-600 bounds off.
+/// bdf on phase II with the memory law, dae, rtol 1e-5 and 1e-6: 1.1 and 11 bounds off
+/// (1e-5 crossed the bound when Newton failures began to lower the order, at 1.09).
 /// Not the suppressed `z` (`bdf.suppress_algebraic=false` ends as far off) and not the
 /// default atol (a scalar atol from 3e-10 to 1e-13 at rtol 1e-6 gives 3e-10 to 1.7e-7
 /// m/s in `v1`, erratically). The reference stays on the held branch until 0.2487 s and

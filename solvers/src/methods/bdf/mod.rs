@@ -967,6 +967,17 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                         return Err(newton_error(failure, self.t, self.jac.storage()));
                     }
                     self.eta_max = 1.0;
+                    // A corrector that does not converge from the predicted point, with a
+                    // fresh Jacobian on the retries, says the history's polynomial is not
+                    // to be trusted: one order less per failure (CVODE keeps the order;
+                    // on the grinder's phase II with Stribeck friction it then shrank h
+                    // from 1e-11 to 1e-16 at order 5 while a suppressed algebraic
+                    // component kept alternating from step to step).
+                    if self.q > 1 {
+                        nordsieck::decrease_order(&mut self.z, n, self.q, self.h, &self.tau);
+                        self.q -= 1;
+                        self.qwait = self.q + 1;
+                    }
                     self.rescale(ETA_NEWTON_FAIL);
                     self.q_next = self.q;
                     self.h_next = self.h;
