@@ -29,7 +29,6 @@ use stickslip_solvers::registry;
 
 /// Known defects: (case label as printed by the test, method, rtol, cause).
 const KNOWN: &[(&str, &str, f64, &str)] = &[
-    ("rober-dae ", "bdf", 1e-12, BDF_ROBERDAE),
     ("grinder phase=1 friction=stribeck", "bdf", 1e-10, BDF_STRIBECK1),
     ("grinder phase=1 friction=stribeck", "bdf", 1e-11, BDF_STRIBECK1),
     ("grinder phase=1 friction=stribeck", "bdf", 1e-12, BDF_STRIBECK1),
@@ -44,30 +43,25 @@ const KNOWN: &[(&str, &str, f64, &str)] = &[
     ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-5, BDF_PAPER_DAE),
     ("grinder phase=2 friction=paper formulation=dae", "bdf", 1e-6, BDF_PAPER_DAE),
     ("grinder phase=2 friction=paper formulation=regularized", "bdf", 1e-4, BDF_MARGINAL),
-    ("grinder phase=2 friction=paper formulation=rigid", "bdf", 1e-6, BDF_ERRATIC),
-    ("grinder phase=2 friction=paper formulation=rigid", "bdf", 1e-7, BDF_ERRATIC),
     ("hires ", "bdf", 1e-12, BDF_MARGINAL),
     ("vdpol ", "bdf", 1e-12, BDF_MARGINAL),
     ("orego ", "bdf", 1e-10, BDF_OREGO),
     ("orego ", "bdf", 1e-11, BDF_OREGO),
     ("orego ", "bdf", 1e-12, BDF_OREGO),
-    ("orego ", "bdf", 1e-3, BDF_OREGO),
     ("orego ", "bdf", 1e-9, BDF_OREGO),
 ];
 
 // Causes of the known defects, as far as they are known (measured with this test's
 // bound; "bounds" are multiples of `atol_i + rtol |ref_i|`).
-/// bdf on OREGO: final state 3-9 bounds off (2000 at rtol 1e-3); the global error jumps at the relaxation
+/// bdf on OREGO: final state 3-9 bounds off at rtol 1e-9..1e-12; the global error jumps at the relaxation
 /// spikes (t = 20, 60-80, 270-290 at rtol 1e-4). CVODE 6.4.1 (BDF, dense, same rtol and
 /// atol) does the same or worse: 3.6 bounds at rtol 1e-6 (bdf 1.2), and at 1e-4 it stops
 /// with repeated error-test failures at t = 270.5; the NDF variant does not cure it.
-const BDF_OREGO: &str = "bdf global error on OREGO above the bound (3-9x, 2000x at 1e-3)";
+const BDF_OREGO: &str = "bdf global error on OREGO above the bound (3-9x)";
 /// bdf on the grinder with Stribeck friction, phase I: 1.2-19 bounds off. The switch
 /// times drift linearly over the 41 switches (phase error of the stick-slip cycle),
 /// about 3x rodas5p's drift at the same rtol; rodas5p itself is at 1.0-1.2 bounds.
 const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-19x)";
-/// bdf on ROBER-DAE at rtol 1e-12: error-test failures down to h = 2.5e-18 at t = 7.7e-4.
-const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)";
 /// bdf on phase II with the memory law, dae, rtol 1e-5 and 1e-6: 1.1 and 11 bounds off
 /// (1e-5 crossed the bound when Newton failures began to lower the order, at 1.09).
 /// Not the suppressed `z` (`bdf.suppress_algebraic=false` ends as far off) and not the
@@ -86,15 +80,6 @@ const BDF_ROBERDAE: &str = "bdf error-test failures at rtol 1e-12 (typed error)"
 const BDF_PAPER_DAE: &str = "bdf's holding-force error in the cutting transient moves the plateau entry";
 /// bdf within 1.0-1.25 bounds of the bar on single cells.
 const BDF_MARGINAL: &str = "bdf just above the bound (1.0-1.25x)";
-/// bdf on phase II, memory law, rigid: the error of the trajectory jumps tenfold between
-/// neighbouring tolerances (work-precision, 2001 samples: 3.1e-5 at rtol 1.2e-6, 3.3e-4 at
-/// 1e-6 and 9e-7, 2.4e-5 at 8e-7; rodas5p 5-8e-7 at all of them), so which cells of the
-/// matrix cross the bound moves with rounding: the small LU's reciprocal pivots (a
-/// last-bit change) moved these two cells over it (1.1-4.8x) and seven others below it.
-/// The mechanism is the one of [`BDF_PAPER_DAE`]: every bdf run enters the plateau
-/// before t1 (0.13-0.16 s, against 0.2487 s for the reference), and the final `v1`
-/// depends on where the holding force meets the held value again after t1.
-const BDF_ERRATIC: &str = "bdf global error erratic in the tolerance on phase II rigid (1.1-4.8x)";
 /// rodas5p on Stribeck phase I at rtol 1e-9..1e-11: 1.03-1.2 bounds, where the reference
 /// (rodas5p and radau5 at 1e-13) is itself only checked to one bound.
 const RODAS5P_STRIBECK: &str = "rodas5p 1.03-1.2x the bound at tight rtol";

@@ -333,6 +333,11 @@ pub struct Bdf<P> {
     constrained: bool,
     /// Zero rows of the mass matrix (refreshed at each start).
     zero_rows: Vec<bool>,
+    /// Whether there is any.
+    has_zero_rows: bool,
+    /// Rounding floor of each algebraic component's scale, from the last Jacobian
+    /// ([`crate::norm::rounding_floor`]; all zero for an ODE).
+    alg_floor: Vec<f64>,
     /// Accepted steps since the last (re)start.
     nst: usize,
     /// Attempted steps since the last (re)start (for `max_steps`).
@@ -416,6 +421,8 @@ impl<P: OdeProblem> Bdf<P> {
             nonnegative: vec![false; n],
             constrained: false,
             zero_rows: vec![false; n],
+            has_zero_rows: false,
+            alg_floor: vec![0.0; n],
             nst: 0,
             attempts: 0,
             stats: Stats::default(),
@@ -555,6 +562,8 @@ impl<P: OdeProblem> Bdf<P> {
                 }
             }
         }
+        self.has_zero_rows = self.zero_rows.iter().any(|&z| z);
+        self.alg_floor.fill(0.0);
         self.suppressed = match self.bdf.suppress_algebraic {
             Some(false) => vec![false; n],
             Some(true) => self.problem.algebraic_components(),
@@ -611,11 +620,15 @@ impl<P: OdeProblem> Bdf<P> {
         Err((0.9 * ratio).clamp(ETA_MIN_FAIL, 0.9))
     }
 
-    /// Refreshes the weights from the state at the start of the step (and the masked
-    /// copy when algebraic components are suppressed).
+    /// Refreshes the weights from the state at the start of the step, capped at the
+    /// algebraic components' rounding floor (and the masked copy when algebraic
+    /// components are suppressed).
     fn update_weights(&mut self) {
         let n = self.n;
         self.weights.update(&self.z_saved[..n], &self.z_saved[..n]);
+        if self.has_zero_rows {
+            self.weights.apply_floor(&self.alg_floor);
+        }
         if self.suppress {
             for ((m, &w), &off) in self.masked_weights.iter_mut().zip(self.weights.weights()).zip(&self.suppressed) {
                 *m = if off { 0.0 } else { w };

@@ -109,6 +109,7 @@ impl<P: OdeProblem> Bdf<P> {
                     self.jac_valid = true;
                     self.steps_at_jac = self.nst;
                     jac_fresh = true;
+                    self.refresh_rounding_floor();
                 }
                 if !self.factor_iteration_matrix() {
                     if jac_fresh {
@@ -352,6 +353,15 @@ impl<P: OdeProblem> Bdf<P> {
         );
         self.jac_valid = true;
         self.steps_at_jac = 0;
+        self.refresh_rounding_floor();
+    }
+
+    /// The algebraic components' rounding floor from the new Jacobian (taken into the
+    /// weights at the next step's [`Self::update_weights`]).
+    fn refresh_rounding_floor(&mut self) {
+        if self.has_zero_rows {
+            crate::norm::rounding_floor(&self.jac, &self.z[..self.n], &self.zero_rows, &mut self.alg_floor);
+        }
     }
 
     /// Factorises `A`: the rows of `M`, with the zero ones replaced by rows of `J`.

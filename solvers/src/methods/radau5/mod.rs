@@ -447,20 +447,7 @@ impl<P: OdeProblem> Radau5<P> {
         self.jac_valid = true;
         self.jac_fresh = true;
         self.lu_h = f64::NAN;
-        // An algebraic component is fixed by an equation whose terms are of size
-        // Σ_j |J_ij y_j|; evaluated in floating point it carries a rounding error of
-        // about u times that, i.e. u Σ_j |J_ij y_j| / |J_ii| in y_i. Ten times that is
-        // the least scale the error and Newton tests may demand (Hairer's 10u/rtol
-        // bound on κ, for the rounding a component inherits from the others).
-        for (i, fl) in self.alg_floor.iter_mut().enumerate() {
-            let jii = self.jac[(i, i)].abs();
-            *fl = if self.algebraic[i] && jii > 0.0 {
-                let s: f64 = (0..self.n).map(|j| (self.jac[(i, j)] * self.y[j]).abs()).sum();
-                10.0 * f64::EPSILON * s / jii
-            } else {
-                0.0
-            };
-        }
+        crate::norm::rounding_floor(&self.jac, &self.y, &self.algebraic, &mut self.alg_floor);
         Ok(())
     }
 
