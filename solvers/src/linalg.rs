@@ -48,9 +48,6 @@ pub fn check_dense_size(n: usize, who: &str, remedy: &str) -> crate::Result<()> 
     Ok(())
 }
 
-/// The setting with which our methods use a declared structure.
-pub const USES_STRUCTURE: &str = "linear_solver=auto";
-
 /// How an `n × n` matrix is stored: every entry, a band, or a sparsity pattern.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum Storage {
@@ -147,6 +144,15 @@ impl Storage {
             }
         }
         Ok(storage)
+    }
+
+    /// [`Self::for_problem`] for the crate's own methods, whose `linear_solver=auto`
+    /// uses a declared structure.
+    ///
+    /// # Errors
+    /// As [`Self::for_problem`].
+    pub fn for_own_method<P: OdeProblem + ?Sized>(problem: &P, solver: LinearSolver) -> crate::Result<Self> {
+        Self::for_problem(problem, solver, "this method", "linear_solver=auto")
     }
 
     /// The number of values stored for an `n × n` matrix.

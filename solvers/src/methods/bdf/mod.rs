@@ -362,12 +362,7 @@ impl<P: OdeProblem> Bdf<P> {
     /// As [`Bdf::new`], and an order outside 1..=5.
     pub fn with_options(problem: P, t0: f64, y0: &[f64], opts: Options, bdf: BdfOptions) -> Result<Self> {
         let n = problem.dim();
-        let storage = crate::linalg::Storage::for_problem(
-            &problem,
-            opts.linear_solver,
-            "this method",
-            crate::linalg::USES_STRUCTURE,
-        )?;
+        let storage = crate::linalg::Storage::for_own_method(&problem, opts.linear_solver)?;
         opts.validate(n)?;
         bdf.validate()?;
         check_state(n, t0, y0)?;

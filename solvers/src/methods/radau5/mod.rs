@@ -290,12 +290,7 @@ impl<P: OdeProblem> Radau5<P> {
     /// wrong size, or a non-finite `f(t0, y0)`.
     pub fn new(problem: P, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
-        let storage = crate::linalg::Storage::for_problem(
-            &problem,
-            opts.linear_solver,
-            "this method",
-            crate::linalg::USES_STRUCTURE,
-        )?;
+        let storage = crate::linalg::Storage::for_own_method(&problem, opts.linear_solver)?;
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         match problem.mass() {

@@ -81,12 +81,7 @@ impl<P: OdeProblem> Rosenbrock<P> {
     /// Invalid options, a state of the wrong size or not finite.
     pub fn new(problem: P, tab: &'static RosenbrockTableau, t0: f64, y0: &[f64], opts: Options) -> Result<Self> {
         let n = problem.dim();
-        let storage = crate::linalg::Storage::for_problem(
-            &problem,
-            opts.linear_solver,
-            "this method",
-            crate::linalg::USES_STRUCTURE,
-        )?;
+        let storage = crate::linalg::Storage::for_own_method(&problem, opts.linear_solver)?;
         opts.validate(n)?;
         check_state(n, t0, y0)?;
         let s = tab.stages();
