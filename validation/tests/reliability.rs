@@ -58,10 +58,15 @@ const KNOWN: &[(&str, &str, f64, &str)] = &[
 /// atol) does the same or worse: 3.6 bounds at rtol 1e-6 (bdf 1.2), and at 1e-4 it stops
 /// with repeated error-test failures at t = 270.5; the NDF variant does not cure it.
 const BDF_OREGO: &str = "bdf global error on OREGO above the bound (3-9x)";
-/// bdf on the grinder with Stribeck friction, phase I: 1.2-19 bounds off. The switch
-/// times drift linearly over the 41 switches (phase error of the stick-slip cycle),
-/// about 3x rodas5p's drift at the same rtol; rodas5p itself is at 1.0-1.2 bounds.
-const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-19x)";
+/// bdf on the grinder with Stribeck friction, phase I: 1.2-17 bounds off. The switch
+/// times drift linearly over the 41 switches (phase error of the stick-slip cycle):
+/// at rtol 1e-9 by 8.4e-9 s over the run, against rodas5p 1.4e-9 s and radau5 2e-13 s.
+/// A stick lasts until the drive spring's force reaches the static limit, so its
+/// length moves by `δx1 / v0` for an error `δx1` in the table's position at the stick's
+/// start (1/v0 = 1000 s/m): bdf's sticks are 2.8e-10 s short on average, which is a
+/// position error of 0.3 atol, and the phase, neutral on a limit cycle, adds it up
+/// cycle after cycle. rodas5p itself is at 1.0-1.2 bounds.
+const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift (1.2-17x)";
 /// bdf on phase II with the memory law, dae, rtol 1e-5 and 1e-6: 1.1 and 11 bounds off
 /// (1e-5 crossed the bound when Newton failures began to lower the order, at 1.09).
 /// Not the suppressed `z` (`bdf.suppress_algebraic=false` ends as far off) and not the
