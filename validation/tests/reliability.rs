@@ -78,7 +78,9 @@ const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift 
 /// (the chuck's `v1 - v2` off by 1.5e-8 m/s, about seven error weights, times
 /// c2 = 1e7 N s/m), so its `H` reaches `Fh` 25 ms early and `v1` is frozen there,
 /// 2.3e-6 m/s above the reference's later value: an error in `H` of δ moves the frozen
-/// velocity by about δ/(m1 λ) with the held branch's decay rate λ ≈ 170/s.
+/// velocity by about δ/(m1 λ) with the held branch's decay rate λ ≈ 170/s. The chuck's
+/// relative motion relaxes at k2/c2 = 100/s, so with bdf's steps of 4e-4..1.6e-3 s its
+/// global error sums about ten steps' local errors, each near the tolerance.
 /// The one-step methods also enter the plateau before t1 at loose rtol (0.14-0.19 s)
 /// and end close anyway (rodas5p 2.2e-9 m/s at rtol 1e-6, radau5 2e-11 at 1e-5):
 /// radau5's `H` at 1e-5 stays within 2e-5 N of the reference through the transient.
