@@ -950,3 +950,18 @@ fn too_many_sampled_values_are_refused() {
     );
     assert!(err.contains("samples"), "{err}");
 }
+
+/// A declared band forced into dense storage beyond the dense limit (BRUSS with 6000
+/// unknowns) is refused up front with the setting that would take it, for our methods
+/// and for a diffsol adapter on its dense default backend; with the declared band it runs.
+#[test]
+fn forced_dense_storage_of_a_large_banded_problem_names_the_way_out() {
+    let base = ["simulate", "--model", "bruss", "--set", "n=3000", "--t-end", "1e-3"];
+    let with = |extra: &[&'static str]| -> Vec<&str> { base.iter().copied().chain(extra.iter().copied()).collect() };
+    let err = assert_error(&with(&["--method", "rodas5p", "--solver", "linear_solver=dense"]), 2);
+    assert!(err.contains("linear_solver=auto takes it") && !err.contains("declare a"), "{err}");
+    let err = assert_error(&with(&["--method", "diffsol-bdf"]), 2);
+    assert!(err.contains("diffsol.backend=faer-sparse takes it"), "{err}");
+    let o = run(&with(&["--method", "rodas5p", "--samples", "2"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
