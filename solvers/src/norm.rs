@@ -69,8 +69,8 @@ impl ErrorWeights {
 pub fn rounding_floor(jac: &DenseMatrix, y: &[f64], algebraic: &[bool], floor: &mut [f64]) {
     let n = y.len();
     for (i, fl) in floor.iter_mut().enumerate() {
-        let jii = jac[(i, i)].abs();
-        *fl = if algebraic[i] && jii > 0.0 {
+        let jii = if algebraic[i] { jac[(i, i)].abs() } else { 0.0 };
+        *fl = if jii > 0.0 {
             let s: f64 = (0..n).map(|j| (jac[(i, j)] * y[j]).abs()).sum();
             10.0 * f64::EPSILON * s / jii
         } else {

@@ -652,6 +652,13 @@ impl<P: OdeProblem> Bdf<P> {
         self.h = h;
     }
 
+    /// One order lower within a step that failed (the history of the current step).
+    fn lower_order(&mut self) {
+        nordsieck::decrease_order(&mut self.z, self.n, self.q, self.h, &self.tau);
+        self.q -= 1;
+        self.qwait = self.q + 1;
+    }
+
     /// Applies the order and step chosen after the last accepted step.
     fn apply_pending(&mut self) {
         if self.q_next != self.q {
@@ -949,9 +956,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                         }
                         self.rescale(eta);
                     } else if self.q > 1 {
-                        nordsieck::decrease_order(&mut self.z, n, self.q, self.h, &self.tau);
-                        self.q -= 1;
-                        self.qwait = self.q + 1;
+                        self.lower_order();
                         self.rescale(ETA_MIN_FAIL);
                     } else {
                         self.rescale(ETA_MIN_FAIL);
@@ -982,9 +987,7 @@ impl<P: OdeProblem> Stepper for Bdf<P> {
                     // from 1e-11 to 1e-16 at order 5 while a suppressed algebraic
                     // component kept alternating from step to step).
                     if self.q > 1 {
-                        nordsieck::decrease_order(&mut self.z, n, self.q, self.h, &self.tau);
-                        self.q -= 1;
-                        self.qwait = self.q + 1;
+                        self.lower_order();
                     }
                     self.rescale(ETA_NEWTON_FAIL);
                     self.q_next = self.q;

@@ -141,7 +141,7 @@ use crate::initial_step::initial_step;
 use crate::linalg::{DenseMatrix, Lu};
 use crate::linalg_complex::{c64, ComplexLu};
 use crate::methods::info::MethodInfo;
-use crate::norm::{wrms, ErrorWeights};
+use crate::norm::ErrorWeights;
 use crate::options::Options;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stats::Stats;
@@ -273,8 +273,6 @@ pub struct Radau5<P> {
     alg_floor: Vec<f64>,
     /// Components with a zero row of `M`.
     algebraic: Vec<bool>,
-    /// Error weights with the rounding floor applied (scratch).
-    err_w: Vec<f64>,
     /// `sign det(γ/h M - J)` for `h → 0` when known without a factorisation
     /// (`M = I` or an invertible diagonal `M`), for the pole test.
     det_ref: Option<f64>,
@@ -357,7 +355,6 @@ impl<P: OdeProblem> Radau5<P> {
             err_last: 1.0,
             alg_floor: vec![0.0; n],
             algebraic,
-            err_w: vec![0.0; n],
             det_ref,
             stats: Stats::default(),
             steps_this_run: 0,
@@ -444,14 +441,6 @@ impl<P: OdeProblem> Radau5<P> {
         self.lu_h = f64::NAN;
         crate::norm::rounding_floor(&self.jac, &self.y, &self.algebraic, &mut self.alg_floor);
         Ok(())
-    }
-
-    /// `err_w` = the current error weights, capped at `1/alg_floor` (see
-    /// [`Self::compute_jacobian`]).
-    fn floored_weights(&mut self) {
-        for ((d, &w), &fl) in self.err_w.iter_mut().zip(self.weights.weights()).zip(&self.alg_floor) {
-            *d = if fl > 0.0 { w.min(1.0 / fl) } else { w };
-        }
     }
 
     /// Forms and factorises `γ/h M - J` and `(α + iβ)/h M - J`. Counts one decomposition.
@@ -661,8 +650,8 @@ impl<P: OdeProblem> Radau5<P> {
         self.lu.solve_in_place(&mut self.err);
         self.stats.linear_solves += 1;
         self.weights.update(&self.y, &self.y_new);
-        self.floored_weights();
-        let mut e = wrms(&self.err, &self.err_w).max(1e-10);
+        self.weights.apply_floor(&self.alg_floor);
+        let mut e = self.weights.wrms(&self.err).max(1e-10);
         if e >= 1.0 && (self.first || self.last_rejected) {
             for j in 0..n {
                 self.ytmp[j] = self.y[j] + self.err[j];
@@ -674,7 +663,7 @@ impl<P: OdeProblem> Radau5<P> {
             }
             self.lu.solve_in_place(&mut self.err);
             self.stats.linear_solves += 1;
-            e = wrms(&self.err, &self.err_w).max(1e-10);
+            e = self.weights.wrms(&self.err).max(1e-10);
         }
         if e.is_finite() {
             e
@@ -686,8 +675,8 @@ impl<P: OdeProblem> Radau5<P> {
     /// Newton weights at the current point.
     fn update_newton_weights(&mut self) {
         self.weights.update(&self.y, &self.y);
-        self.floored_weights();
-        self.newton_w.copy_from_slice(&self.err_w);
+        self.weights.apply_floor(&self.alg_floor);
+        self.newton_w.copy_from_slice(self.weights.weights());
     }
 }
 
