@@ -13,10 +13,11 @@
 //! References: the published Bari test-set values for ROBER (ODE and DAE forms),
 //! HIRES and VDPOL (`reference/test-set.md`), the computed OREGO reference of
 //! `models/src/testset/orego.rs` (Radau IIA at orders 5 and 7 in extended
-//! precision), the exact `sin(t_end)` for Prothero–Robinson. The grinder has no closed
-//! form: its reference is rodas5p at rtol 1e-13, accepted only if radau5 (a different
-//! family, collocation instead of Rosenbrock) at rtol 1e-13 agrees with it within the
-//! strictest bound of the matrix.
+//! precision), the exact `sin(t_end)` for Prothero–Robinson. The grinder and the belt
+//! carry no reference (the Coulomb belt's phase lengths have a closed form, tested in
+//! `stick_slip.rs`, its final state is not given): theirs is rodas5p at rtol 1e-13,
+//! accepted only if radau5 (a different family, collocation instead of Rosenbrock) at
+//! rtol 1e-13 agrees with it within the strictest bound of the matrix.
 //!
 //! Cells that are still wrong or failing today are listed in [`KNOWN`] with what is
 //! known of their cause: they are reported, not hidden, and any other cell that fails
@@ -49,6 +50,32 @@ const KNOWN: &[(&str, &str, f64, &str)] = &[
     ("orego ", "bdf", 1e-11, BDF_OREGO),
     ("orego ", "bdf", 1e-12, BDF_OREGO),
     ("orego ", "bdf", 1e-9, BDF_OREGO),
+    ("belt friction=coulomb", "bdf", 1e-3, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-4, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-6, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-7, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-8, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-9, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-10, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-11, BDF_BELT),
+    ("belt friction=coulomb", "bdf", 1e-12, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-3, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-5, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-6, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-7, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-8, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-9, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-10, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-11, BDF_BELT),
+    ("belt friction=falling", "bdf", 1e-12, BDF_BELT),
+    ("belt friction=falling", "ros3p", 1e-3, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-4, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-5, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-6, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-7, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-8, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-9, ROS3P_BELT),
+    ("belt friction=falling", "ros3p", 1e-10, ROS3P_BELT),
 ];
 
 // Causes of the known defects, as far as they are known (measured with this test's
@@ -85,6 +112,17 @@ const BDF_STRIBECK1: &str = "bdf stick-slip cycles with Stribeck friction drift 
 /// and end close anyway (rodas5p 2.2e-9 m/s at rtol 1e-6, radau5 2e-11 at 1e-5):
 /// radau5's `H` at 1e-5 stays within 2e-5 N of the reference through the transient.
 const BDF_PAPER_DAE: &str = "bdf's holding-force error in the cutting transient moves the plateau entry";
+/// bdf on the block on a belt (both laws), at every rtol but 1e-5 (Coulomb) and 1e-4
+/// (falling): 1.2-250 bounds off. A stick lasts until the spring force reaches the
+/// static limit, so its length moves by `δx / vdr` (20 s/m) for an error `δx` at the
+/// slip's end, and the slips are undamped harmonic swings over which bdf's global error
+/// is not damped. Measured (`simulate --model belt --method bdf`, against radau5 at
+/// rtol 1e-12): every stick after the first 4.4e-9 s short at rtol 1e-10 and 6.6e-11 s
+/// at 1e-12, so `x` at the slip's end is 200-330 atol off; the slips themselves last
+/// 7.5e-10 s and 1.2e-11 s too long. rodas5p is 5.5e-12 s off after ten switches at 1e-10.
+const BDF_BELT: &str = "bdf global error over the belt's undamped slips (1.2-250x)";
+/// ros3p on the falling-law belt: 1.18-1.35 bounds at every rtol it is held to.
+const ROS3P_BELT: &str = "ros3p just above the bound on the falling-law belt (1.2-1.35x)";
 /// bdf within 1.0-1.25 bounds of the bar on single cells.
 const BDF_MARGINAL: &str = "bdf just above the bound (1.0-1.25x)";
 /// rodas5p on Stribeck phase I at rtol 1e-9..1e-11: 1.03-1.2 bounds, where the reference
@@ -132,6 +170,11 @@ fn cases() -> Vec<Case> {
                 settings: kv(&[("phase", "2"), ("friction", friction), ("formulation", formulation)]),
             });
         }
+    }
+    // The block on a belt: its slips are undamped harmonic swings (Coulomb, c = 0),
+    // where a method's phase error adds up from slip to slip.
+    for friction in ["coulomb", "falling"] {
+        v.push(Case { model: "belt", settings: kv(&[("friction", friction)]) });
     }
     v
 }
