@@ -140,6 +140,14 @@ pub enum SolverError {
         /// The guard's rate of change along the flow, relative to its gradient.
         rate: f64,
     },
+    /// The systems shifted in the parameter of a sensitivity took another mode
+    /// than the system itself at a switch or at the start: the parameter sits on a
+    /// mode boundary there, where the flow is not differentiable in it.
+    #[error("at t = {t:e} the parameter-shifted systems take another mode: the flow is not differentiable in the parameter there")]
+    ParameterAtModeBoundary {
+        /// Time of the switch (or the start).
+        t: f64,
+    },
     /// A flow to a Poincaré section did not reach it before the time limit.
     #[error("the section was not reached by t = {t:e}")]
     SectionNotReached {
@@ -163,6 +171,7 @@ impl SolverError {
             | Self::NonFinite { t }
             | Self::Zeno { t, .. }
             | Self::Tangential { t, .. }
+            | Self::ParameterAtModeBoundary { t }
             | Self::SectionNotReached { t }
             | Self::Stiff { t, .. } => Some(t),
             _ => None,

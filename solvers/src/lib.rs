@@ -74,4 +74,7 @@ pub use solve::{solve_stepper, DenseOutput, Event, Output, Solution, SolveOption
 pub use sparse::SparsityPattern;
 pub use stats::Stats;
 pub use stepper::Stepper;
-pub use variational::{flow, flow_derivative, FlowDerivative, FlowRequest, Section, SectionHit, Variational};
+pub use variational::{
+    flow, flow_derivative, flow_parameter_derivative, FlowDerivative, FlowRequest, ParameterShift, Section, SectionHit,
+    Variational,
+};

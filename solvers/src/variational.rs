@@ -31,6 +31,25 @@
 //! rounding). So the layer needs nothing from a model beyond being a
 //! [`HybridSystem`].
 //!
+//! One parameter `p` can be carried as well ([`ParameterShift`],
+//! [`flow_parameter_derivative`]): the column `s_p = ∂y(t)/∂p` obeys
+//! `s_p' = J s_p + ∂f/∂p` inside a mode and jumps at a switch by
+//!
+//! ```text
+//! s_p⁺ = s_p⁻ + (f⁺ − f⁻) (∇g·s_p⁻ + ∂g/∂p) / (∇g·f⁻ + ∂g/∂t)
+//! ```
+//!
+//! (the switching time moves with `p` through the state and through the guard
+//! itself). `∂f/∂p` and `∂g/∂p` are central differences of the system built at
+//! `p ± δ`, evaluated at the same state: the difference-quotient sensitivity
+//! right-hand side of CVODES (`CVodeSetSensDQMethod`; Hindmarsh et al., *ACM TOMS*
+//! 31, 2005), which differences one evaluation of `f` with rounding `ε |f|`
+//! rather than two whole flows with their tolerance-sized errors. The shifted
+//! systems follow the system's switches; if one of them takes another mode, the
+//! parameter sits on a mode boundary there and the flow is refused
+//! ([`SolverError::ParameterAtModeBoundary`]). A projection a transition makes is
+//! the identity on its guard, so it adds no term here either.
+//!
 //! Limits, refused or documented rather than approximated: the wrapped system
 //! must be an ODE (identity mass matrix); a transition that stores a value
 //! computed from the state in the new mode (the memory law's held force) is not
@@ -73,6 +92,26 @@ pub struct SectionHit {
     pub f: Vec<f64>,
     /// `∂τ/∂y0`: how the hitting time moves with the initial state.
     pub time_gradient: Vec<f64>,
+    /// The rate at which the section's component crosses its level, `f_c`.
+    pub rate: f64,
+    /// `∂τ/∂p` at a fixed section level, when a parameter is carried
+    /// ([`FlowDerivative::return_map_parameter_derivative`] adds a moving level).
+    pub parameter_time_derivative: Option<f64>,
+}
+
+/// The system built at a parameter shifted both ways, `p + delta` and
+/// `p − delta`, for the parameter column of the sensitivities (module docs).
+#[derive(Debug)]
+pub struct ParameterShift<H> {
+    /// The system at `p + delta`.
+    pub plus: H,
+    /// The system at `p − delta`.
+    pub minus: H,
+    /// Half the difference of the two parameter values.
+    pub delta: f64,
+    /// Typical magnitude of the parameter: entry `s_p[i]` gets the absolute
+    /// tolerance `atol_i / scale`.
+    pub scale: f64,
 }
 
 /// A hybrid system together with its variational equation (module docs).
@@ -86,7 +125,10 @@ pub struct Variational<H> {
     section: Option<Section>,
     /// Typical magnitude of each component (difference increments of the guards).
     scale: Vec<f64>,
+    /// The parameter column's shifted systems, carried after the `cols` columns.
+    param: Option<ParameterShift<H>>,
     scratch: RefCell<Scratch>,
+    pscratch: RefCell<ParamScratch>,
     /// The section hit and the sensitivities there.
     hit: Option<(SectionHit, Vec<f64>)>,
 }
@@ -98,6 +140,30 @@ struct Scratch {
     jm: DenseMatrix,
     yk: Vec<f64>,
     work: Vec<f64>,
+    /// `∂f/∂p` (`n`).
+    fp: Vec<f64>,
+}
+
+/// Buffers of the parameter differences (apart from [`Scratch`], which the
+/// callers hold borrowed).
+#[derive(Debug)]
+struct ParamScratch {
+    /// The shifted right-hand sides and the system's own (`3 n`).
+    f: Vec<f64>,
+    /// The current mode's guards in the system and the shifted ones (`3 m`).
+    guards: Vec<f64>,
+}
+
+/// Which values a difference in the parameter takes (see
+/// [`Variational::shift_side`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Side {
+    /// Central, from both shifted systems.
+    Both,
+    /// Forward, from the system at `p + δ` and the system itself.
+    Plus,
+    /// Backward, from the system itself and the system at `p − δ`.
+    Minus,
 }
 
 /// Relative increment of the central differences (`ε^(1/3)`, balancing truncation
@@ -151,8 +217,141 @@ impl<H: HybridSystem> Variational<H> {
             jm: DenseMatrix::zeros(n, n),
             yk: vec![0.0; n],
             work: vec![0.0; 3 * n],
+            fp: vec![0.0; n],
         };
-        Ok(Self { base, n, cols, section, scale, scratch: RefCell::new(scratch), hit: None })
+        let pscratch = ParamScratch { f: vec![0.0; 3 * n], guards: Vec::new() };
+        Ok(Self {
+            base,
+            n,
+            cols,
+            section,
+            scale,
+            param: None,
+            scratch: RefCell::new(scratch),
+            pscratch: RefCell::new(pscratch),
+            hit: None,
+        })
+    }
+
+    /// Carries the sensitivity to the parameter that `shift` varies as well, as the
+    /// last column (module docs).
+    ///
+    /// # Errors
+    /// A `delta` or `scale` that is not positive and finite, or shifted systems of
+    /// another dimension or with a mass matrix.
+    pub fn with_parameter(mut self, shift: ParameterShift<H>) -> Result<Self> {
+        let n = self.n;
+        if !(shift.delta.is_finite() && shift.delta > 0.0 && shift.scale.is_finite() && shift.scale > 0.0) {
+            return Err(SolverError::InvalidOption(format!(
+                "parameter shift {:e} and scale {:e} must be positive and finite",
+                shift.delta, shift.scale
+            )));
+        }
+        for s in [&shift.plus, &shift.minus] {
+            if s.dim() != n || !s.mass().is_identity() {
+                return Err(SolverError::InvalidProblem(format!(
+                    "a parameter-shifted system of dimension {} (the system: {n}), or with a mass matrix",
+                    s.dim()
+                )));
+            }
+        }
+        self.param = Some(shift);
+        Ok(self)
+    }
+
+    /// Sensitivity columns carried: the initial-state ones and the parameter's.
+    fn width(&self) -> usize {
+        self.cols + usize::from(self.param.is_some())
+    }
+
+    /// The difference in the parameter to take at `(t, y)`. A mode's vector field
+    /// may have a kink on the mode's own guard (the friction laws are held at
+    /// their static value past `v = 0`, where a slip ends), and at a fixed state
+    /// the shifted systems sit on either side of it while `|w| < δ`, as right
+    /// after every breakaway: a central difference there averages the two
+    /// slopes (it put the falling-law belt's `∂P/∂vdr` 5e-4 off). So where one
+    /// shifted system is past a guard of the current mode (`g < 0` of a guard
+    /// that ends the mode falling, `g > 0` of a rising one) and the other is not,
+    /// the difference is one-sided, from the one that is not.
+    fn shift_side(&self, sh: &ParameterShift<H>, t: f64, y: &[f64], guards: &mut Vec<f64>) -> Side {
+        let m = self.base.event_count();
+        if m == 0 {
+            return Side::Both;
+        }
+        guards.resize(3 * m, 0.0);
+        let (g0, rest) = guards.split_at_mut(m);
+        let (gp, gm) = rest.split_at_mut(m);
+        self.base.eval_events(t, y, g0);
+        sh.plus.eval_events(t, y, gp);
+        sh.minus.eval_events(t, y, gm);
+        let (mut plus_out, mut minus_out) = (false, false);
+        for i in 0..m {
+            let past = |g: f64| match self.base.direction(i) {
+                Direction::Falling => g < 0.0,
+                Direction::Rising => g > 0.0,
+                Direction::Both => false,
+            };
+            if !past(g0[i]) {
+                plus_out |= past(gp[i]);
+                minus_out |= past(gm[i]);
+            }
+        }
+        match (plus_out, minus_out) {
+            (true, false) => Side::Minus,
+            (false, true) => Side::Plus,
+            _ => Side::Both,
+        }
+    }
+
+    /// The difference of the right-hand side in the parameter at `(t, y)` into
+    /// `out` ([`shift_side`](Self::shift_side)); `f0` is the system's own
+    /// right-hand side there, if the caller has it. False without a parameter.
+    fn parameter_rhs(&self, t: f64, y: &[f64], f0: Option<&[f64]>, out: &mut [f64]) -> bool {
+        let Some(sh) = &self.param else { return false };
+        let n = self.n;
+        let mut ps = self.pscratch.borrow_mut();
+        let ParamScratch { f, guards } = &mut *ps;
+        let side = self.shift_side(sh, t, y, guards);
+        let (fp, rest) = f.split_at_mut(n);
+        let (fm, own) = rest.split_at_mut(n);
+        let own: &[f64] = match f0 {
+            Some(f0) => f0,
+            None if side != Side::Both => {
+                self.base.rhs(t, y, own);
+                own
+            }
+            None => own,
+        };
+        let (a, b, inv): (&[f64], &[f64], f64) = match side {
+            Side::Both => {
+                sh.plus.rhs(t, y, fp);
+                sh.minus.rhs(t, y, fm);
+                (fp, fm, 0.5 / sh.delta)
+            }
+            Side::Plus => {
+                sh.plus.rhs(t, y, fp);
+                (fp, own, 1.0 / sh.delta)
+            }
+            Side::Minus => {
+                sh.minus.rhs(t, y, fm);
+                (own, fm, 1.0 / sh.delta)
+            }
+        };
+        for ((o, p), m) in out.iter_mut().zip(a).zip(b) {
+            *o = (p - m) * inv;
+        }
+        true
+    }
+
+    /// Whether the shifted systems are in the system's modes, contact by contact.
+    fn shifted_modes_agree(&self) -> bool {
+        self.param.as_ref().is_none_or(|sh| {
+            [&sh.plus, &sh.minus].iter().all(|s| {
+                s.mode() == self.base.mode()
+                    && s.contact_count() == self.base.contact_count()
+                    && (0..self.base.contact_count()).all(|k| s.contact_mode(k) == self.base.contact_mode(k))
+            })
+        })
     }
 
     /// The wrapped system.
@@ -161,11 +360,13 @@ impl<H: HybridSystem> Variational<H> {
         &self.base
     }
 
-    /// The augmented initial state `(y0, I)` (the first `cols` columns of `I`).
+    /// The augmented initial state `(y0, I)` (the first `cols` columns of `I`, and
+    /// a zero parameter column; [`HybridSystem::initialize`] gives that column the
+    /// parameter derivative of the start's projection).
     #[must_use]
     pub fn initial_state(&self, y0: &[f64]) -> Vec<f64> {
         let n = self.n;
-        let mut ya = vec![0.0; n + n * self.cols];
+        let mut ya = vec![0.0; n + n * self.width()];
         ya[..n].copy_from_slice(y0);
         for j in 0..self.cols {
             ya[n + j * n + j] = 1.0;
@@ -184,34 +385,15 @@ impl<H: HybridSystem> Variational<H> {
         for j in 0..self.cols {
             v.extend(atol.iter().map(|a| a / self.scale[j]));
         }
+        if let Some(sh) = &self.param {
+            v.extend(atol.iter().map(|a| a / sh.scale));
+        }
         Options { atol: Atol::Vector(v), ..opts.clone() }
     }
 
-    /// `J = ∂f/∂y` at `(t, y)`: the system's [`HybridSystem::flow_jacobian`] if it
-    /// has one, else central differences of its right-hand side (not its
-    /// integrator Jacobian, which may drop columns a sensitivity needs).
-    /// `work` holds `3 n` values.
+    /// `J = ∂f/∂y` of the system at `(t, y)` ([`mode_jacobian`]).
     fn mode_jacobian(&self, t: f64, y: &[f64], jac: &mut DenseMatrix, work: &mut [f64]) {
-        jac.fill_zero();
-        if self.base.flow_jacobian(t, y, jac) {
-            return;
-        }
-        let n = self.n;
-        let (yw, rest) = work.split_at_mut(n);
-        let (fp, fm) = rest.split_at_mut(n);
-        yw.copy_from_slice(y);
-        for j in 0..n {
-            let h = DIFF_STEP * y[j].abs().max(self.scale[j]);
-            yw[j] = y[j] + h;
-            self.base.rhs(t, yw, fp);
-            yw[j] = y[j] - h;
-            self.base.rhs(t, yw, fm);
-            yw[j] = y[j];
-            let inv = 1.0 / (2.0 * h);
-            for ((c, p), m) in jac.col_mut(j).iter_mut().zip(fp.iter()).zip(fm.iter()) {
-                *c = (p - m) * inv;
-            }
-        }
+        mode_jacobian(&self.base, &self.scale, t, y, jac, work);
     }
 
     /// Central-difference gradient of guard `i` in `y` and its `t` derivative.
@@ -235,6 +417,40 @@ impl<H: HybridSystem> Variational<H> {
         let ht = DIFF_STEP * t.abs().max(1.0);
         let g_t = (guard_at(t + ht, y) - guard_at(t - ht, y)) / (2.0 * ht);
         (grad, g_t)
+    }
+}
+
+/// `J = ∂f/∂y` of `system` at `(t, y)`: its [`HybridSystem::flow_jacobian`] if it
+/// has one, else central differences of its right-hand side (not its integrator
+/// Jacobian, which may drop columns a sensitivity needs), with increments from
+/// `scale`. `work` holds `3 n` values.
+fn mode_jacobian<H: HybridSystem>(
+    system: &H,
+    scale: &[f64],
+    t: f64,
+    y: &[f64],
+    jac: &mut DenseMatrix,
+    work: &mut [f64],
+) {
+    jac.fill_zero();
+    if system.flow_jacobian(t, y, jac) {
+        return;
+    }
+    let n = y.len();
+    let (yw, rest) = work.split_at_mut(n);
+    let (fp, fm) = rest.split_at_mut(n);
+    yw.copy_from_slice(y);
+    for j in 0..n {
+        let h = DIFF_STEP * y[j].abs().max(scale[j]);
+        yw[j] = y[j] + h;
+        system.rhs(t, yw, fp);
+        yw[j] = y[j] - h;
+        system.rhs(t, yw, fm);
+        yw[j] = y[j];
+        let inv = 1.0 / (2.0 * h);
+        for ((c, p), m) in jac.col_mut(j).iter_mut().zip(fp.iter()).zip(fm.iter()) {
+            *c = (p - m) * inv;
+        }
     }
 }
 
@@ -266,7 +482,7 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
     }
 
     fn dim(&self) -> usize {
-        self.n + self.n * self.cols
+        self.n + self.n * self.width()
     }
 
     fn rhs(&self, t: f64, ya: &[f64], da: &mut [f64]) {
@@ -274,38 +490,45 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         let (y, s) = ya.split_at(n);
         let (dy, ds) = da.split_at_mut(n);
         self.base.rhs(t, y, dy);
-        if self.cols == 0 {
+        if self.width() == 0 {
             return;
         }
         let mut sc = self.scratch.borrow_mut();
-        let Scratch { jac, work, .. } = &mut *sc;
+        let Scratch { jac, work, fp, .. } = &mut *sc;
         self.mode_jacobian(t, y, jac, work);
         for (sj, dsj) in s.chunks_exact(n).zip(ds.chunks_exact_mut(n)) {
             jac.mul_vec(sj, dsj);
+        }
+        if self.parameter_rhs(t, y, Some(dy), fp) {
+            for (d, f) in ds[self.cols * n..].iter_mut().zip(fp.iter()) {
+                *d += f;
+            }
         }
     }
 
     /// `[[J, 0], [∂(J S)/∂y, I ⊗ J]]`, with the second derivatives in the lower-left
     /// block by central differences of the central-difference `J` (relative error
     /// about `ε^(1/3)`): an integrator's own forward differences of this right-hand
-    /// side would difference the rounding of `J` and make that block noise.
+    /// side would difference the rounding of `J` and make that block noise. The
+    /// parameter column's rows add `∂²f/∂y∂p`, the difference of the shifted
+    /// systems' `J`.
     fn jacobian(&self, t: f64, ya: &[f64], out: &mut DenseMatrix) -> bool {
         let n = self.n;
         let (y, s) = ya.split_at(n);
         let mut sc = self.scratch.borrow_mut();
-        let Scratch { jac, jp, jm, yk, work } = &mut *sc;
+        let Scratch { jac, jp, jm, yk, work, .. } = &mut *sc;
         self.mode_jacobian(t, y, jac, work);
         for k in 0..n {
             for i in 0..n {
                 out[(i, k)] = jac[(i, k)];
             }
-            for j in 0..self.cols {
+            for j in 0..self.width() {
                 for i in 0..n {
                     out[(n + j * n + i, n + j * n + k)] = jac[(i, k)];
                 }
             }
         }
-        if self.cols == 0 {
+        if self.width() == 0 {
             return true;
         }
         yk.copy_from_slice(y);
@@ -324,6 +547,26 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
                 }
             }
         }
+        if let Some(sh) = &self.param {
+            let side = self.shift_side(sh, t, y, &mut self.pscratch.borrow_mut().guards);
+            let inv = if side == Side::Both { 0.5 / sh.delta } else { 1.0 / sh.delta };
+            if side == Side::Minus {
+                std::mem::swap(jp, jac);
+            } else {
+                mode_jacobian(&sh.plus, &self.scale, t, y, jp, work);
+            }
+            if side == Side::Plus {
+                std::mem::swap(jm, jac);
+            } else {
+                mode_jacobian(&sh.minus, &self.scale, t, y, jm, work);
+            }
+            let row0 = n + self.cols * n;
+            for k in 0..n {
+                for i in 0..n {
+                    out[(row0 + i, k)] += (jp[(i, k)] - jm[(i, k)]) * inv;
+                }
+            }
+        }
         true
     }
 
@@ -339,13 +582,13 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
         let n = self.n;
         let (y, s) = ya.split_at(n);
         let mut sc = self.scratch.borrow_mut();
-        let Scratch { jac, jp, jm, work, .. } = &mut *sc;
+        let Scratch { jac, jp, jm, work, fp, .. } = &mut *sc;
         let h = DIFF_STEP * t.abs().max(1.0);
         let (t1, t2) = (t + h, t + 2.0 * h);
         // `t1 - t` rounded, so the weights match the times actually used.
         let inv = 1.0 / (2.0 * (t1 - t));
         let (dy, ds) = out.split_at_mut(n);
-        if self.cols > 0 {
+        if self.width() > 0 {
             self.mode_jacobian(t, y, jac, work);
             self.mode_jacobian(t1, y, jp, work);
             self.mode_jacobian(t2, y, jm, work);
@@ -354,6 +597,16 @@ impl<H: HybridSystem> OdeProblem for Variational<H> {
                     let row: f64 = (0..n).map(|l| (4.0 * jp[(i, l)] - 3.0 * jac[(i, l)] - jm[(i, l)]) * sj[l]).sum();
                     *d = row * inv;
                 }
+            }
+        }
+        // The parameter column's `∂²f/∂t∂p`, by the same one-sided difference.
+        let ds_p = &mut ds[self.cols * n..];
+        for (time, weight) in [(t, -3.0), (t1, 4.0), (t2, -1.0)] {
+            if !self.parameter_rhs(time, y, None, fp) {
+                break;
+            }
+            for (d, f) in ds_p.iter_mut().zip(fp.iter()) {
+                *d += weight * f * inv;
             }
         }
         if !self.base.time_derivative(t, y, dy) {
@@ -423,9 +676,28 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
         self.base.contact_mode(k)
     }
 
+    /// Initializes the system and, with a parameter, the shifted systems at the
+    /// same state: the difference of their projections is the parameter column's
+    /// start (a start in stick is projected onto the parameter's belt speed).
     fn initialize(&mut self, t: f64, ya: &mut [f64]) -> Result<()> {
         self.hit = None;
-        self.base.initialize(t, &mut ya[..self.n])
+        let n = self.n;
+        let start = ya[..n].to_vec();
+        self.base.initialize(t, &mut ya[..n])?;
+        if let Some(sh) = &mut self.param {
+            let (mut yp, mut ym) = (start.clone(), start);
+            sh.plus.initialize(t, &mut yp)?;
+            sh.minus.initialize(t, &mut ym)?;
+            let inv = 0.5 / sh.delta;
+            for ((c, p), m) in ya[n + self.cols * n..].iter_mut().zip(&yp).zip(&ym) {
+                *c = (p - m) * inv;
+            }
+        }
+        if self.shifted_modes_agree() {
+            Ok(())
+        } else {
+            Err(SolverError::ParameterAtModeBoundary { t })
+        }
     }
 
     fn transition(&mut self, t: f64, ya: &mut [f64], fired: &[usize]) -> Result<Transition<H::Mode>> {
@@ -446,14 +718,33 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
                 return Err(SolverError::Tangential { t, rate });
             }
             let time_gradient = (0..self.cols).map(|j| -s[j * n + c] / rate).collect();
-            self.hit = Some((SectionHit { t, y: y.to_vec(), f, time_gradient }, s.to_vec()));
+            let parameter_time_derivative = self.param.as_ref().map(|_| -s[self.cols * n + c] / rate);
+            let hit = SectionHit { t, y: y.to_vec(), f, time_gradient, rate, parameter_time_derivative };
+            self.hit = Some((hit, s.to_vec()));
             return Ok(Transition::Stop);
         }
         let (y, s) = ya.split_at_mut(n);
         let mut f_minus = vec![0.0; n];
         self.base.rhs(t, y, &mut f_minus);
         let (grad, g_t) = fired.first().map_or((vec![0.0; n], 0.0), |&i| self.guard_gradient(i, t, y));
+        // The guard's own parameter dependence, in the modes before the switch;
+        // then the shifted systems take the same transition from the same state.
+        let mut g_p = 0.0;
+        if let Some(sh) = &mut self.param {
+            if let Some(&i) = fired.first() {
+                let mut g = vec![0.0; self.base.event_count()];
+                sh.plus.eval_events(t, y, &mut g);
+                let at_plus = g[i];
+                sh.minus.eval_events(t, y, &mut g);
+                g_p = (at_plus - g[i]) * 0.5 / sh.delta;
+            }
+            sh.plus.transition(t, &mut y.to_vec(), fired)?;
+            sh.minus.transition(t, &mut y.to_vec(), fired)?;
+        }
         let transition = self.base.transition(t, y, fired)?;
+        if !self.shifted_modes_agree() {
+            return Err(SolverError::ParameterAtModeBoundary { t });
+        }
         if let Transition::Switch(_) = transition {
             let rate = dot(&grad, &f_minus) + g_t;
             // Tangential when the terms of the rate cancel (relative to their sizes).
@@ -463,8 +754,9 @@ impl<H: HybridSystem> HybridSystem for Variational<H> {
             }
             let mut f_plus = vec![0.0; n];
             self.base.rhs(t, y, &mut f_plus);
-            for col in s.chunks_exact_mut(n) {
-                let w = dot(&grad, col) / rate;
+            for (j, col) in s.chunks_exact_mut(n).enumerate() {
+                let moving_guard = if j == self.cols { g_p } else { 0.0 };
+                let w = (dot(&grad, col) + moving_guard) / rate;
                 for ((c, fp), fm) in col.iter_mut().zip(&f_plus).zip(&f_minus) {
                     *c += (fp - fm) * w;
                 }
@@ -485,6 +777,8 @@ pub struct FlowDerivative<M> {
     /// fixed; [`FlowDerivative::return_map_jacobian`] adds how the time moves);
     /// `n × 0` from [`flow`], which carries no sensitivities.
     pub jacobian: DenseMatrix,
+    /// `∂y(t)/∂p` at fixed `t`, from [`flow_parameter_derivative`] (empty otherwise).
+    pub parameter: Vec<f64>,
     /// The section hit, when a section was given.
     pub hit: Option<SectionHit>,
     /// Every mode switch on the way.
@@ -511,6 +805,42 @@ impl<M> FlowDerivative<M> {
             }
         }
         a
+    }
+
+    /// `∂τ/∂p` of a section run's hitting time, for a section level that moves
+    /// with the parameter at `level_derivative`; `None` without a hit or without
+    /// a parameter.
+    #[must_use]
+    pub fn hitting_time_parameter_derivative(&self, level_derivative: f64) -> Option<f64> {
+        let hit = self.hit.as_ref()?;
+        Some(hit.parameter_time_derivative? + level_derivative / hit.rate)
+    }
+
+    /// The derivative in the parameter of a section run's map `y(τ) − (τ − t0) d`
+    /// from [`flow_parameter_derivative`], where the drift `d` and the section's
+    /// level may depend on the parameter too (`drift_derivative`,
+    /// `level_derivative`): `s_p + (f − d) τ_p − (τ − t0) ∂d/∂p` with `τ_p =
+    /// ∂τ/∂p|level + (∂level/∂p) / f_c`. `None` for a run without a hit or without
+    /// a parameter.
+    #[must_use]
+    pub fn return_map_parameter_derivative(
+        &self,
+        t0: f64,
+        drift: &[f64],
+        drift_derivative: &[f64],
+        level_derivative: f64,
+    ) -> Option<Vec<f64>> {
+        let tau_p = self.hitting_time_parameter_derivative(level_derivative)?;
+        let hit = self.hit.as_ref()?;
+        let elapsed = hit.t - t0;
+        Some(
+            self.parameter
+                .iter()
+                .zip(&hit.f)
+                .zip(drift.iter().zip(drift_derivative))
+                .map(|((s, f), (d, dd))| s + (f - d) * tau_p - elapsed * dd)
+                .collect(),
+        )
     }
 }
 
@@ -614,7 +944,24 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
     request: &FlowRequest<'_>,
 ) -> Result<FlowDerivative<H::Mode>> {
     let n = system.dim();
-    flow_with_columns(system, request, n)
+    flow_with_columns(system, None, request, n)
+}
+
+/// [`flow_derivative`] with the derivative in one parameter as well
+/// ([`FlowDerivative::parameter`]); `shift` holds the system built at the
+/// parameter shifted both ways (module docs).
+///
+/// # Errors
+/// As [`flow_derivative`]; an invalid shift ([`Variational::with_parameter`]);
+/// [`SolverError::ParameterAtModeBoundary`] where the shifted systems switch
+/// otherwise than the system.
+pub fn flow_parameter_derivative<H: HybridSystem + 'static>(
+    system: H,
+    shift: ParameterShift<H>,
+    request: &FlowRequest<'_>,
+) -> Result<FlowDerivative<H::Mode>> {
+    let n = system.dim();
+    flow_with_columns(system, Some(shift), request, n)
 }
 
 /// [`flow_derivative`] without the sensitivities: the same flow, switches and
@@ -624,11 +971,12 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
 /// # Errors
 /// As [`flow_derivative`].
 pub fn flow<H: HybridSystem + 'static>(system: H, request: &FlowRequest<'_>) -> Result<FlowDerivative<H::Mode>> {
-    flow_with_columns(system, request, 0)
+    flow_with_columns(system, None, request, 0)
 }
 
 fn flow_with_columns<H: HybridSystem + 'static>(
     system: H,
+    shift: Option<ParameterShift<H>>,
     request: &FlowRequest<'_>,
     cols: usize,
 ) -> Result<FlowDerivative<H::Mode>> {
@@ -643,7 +991,10 @@ fn flow_with_columns<H: HybridSystem + 'static>(
         )));
     }
     let n = y0.len();
-    let var = Variational::with_columns(system, section, scale.clone(), cols)?;
+    let mut var = Variational::with_columns(system, section, scale.clone(), cols)?;
+    if let Some(sh) = shift {
+        var = var.with_parameter(sh)?;
+    }
     let ya0 = var.initial_state(y0);
     let aug = var.options(opts);
     let mut stepper = registry::build(method, var, t0, &ya0, aug)?;
@@ -652,18 +1003,14 @@ fn flow_with_columns<H: HybridSystem + 'static>(
     let stats = *stepper.stats();
     let mode = stepper.problem().mode();
     let mut jacobian = DenseMatrix::zeros(n, cols);
-    let (t, y, hit) = match (stepper.problem_mut().hit.take(), section) {
-        (Some((hit, s)), _) => {
-            jacobian.as_mut_slice().copy_from_slice(&s);
-            (hit.t, hit.y.clone(), Some(hit))
-        }
+    let (t, y, hit, sens) = match (stepper.problem_mut().hit.take(), section) {
+        (Some((hit, s)), _) => (hit.t, hit.y.clone(), Some(hit), s),
         (None, Some(_)) => return Err(SolverError::SectionNotReached { t: run.t_final }),
-        (None, None) => {
-            jacobian.as_mut_slice().copy_from_slice(&stepper.y()[n..]);
-            (run.t_final, stepper.y()[..n].to_vec(), None)
-        }
+        (None, None) => (run.t_final, stepper.y()[..n].to_vec(), None, stepper.y()[n..].to_vec()),
     };
-    Ok(FlowDerivative { t, y, jacobian, hit, switches: run.switches, mode, stats })
+    let (state_part, parameter) = sens.split_at(n * cols);
+    jacobian.as_mut_slice().copy_from_slice(state_part);
+    Ok(FlowDerivative { t, y, jacobian, parameter: parameter.to_vec(), hit, switches: run.switches, mode, stats })
 }
 
 #[cfg(test)]
@@ -751,6 +1098,109 @@ mod tests {
             self.b = true;
             Ok(Transition::Switch(true))
         }
+    }
+
+    /// Mode A: `x' = a, w' = x` until `x = c`; mode B: `x' = 2, w' = 0`. The
+    /// parameters enter the vector field (`a`) and the guard (`c`).
+    #[derive(Debug)]
+    struct Ramp {
+        a: f64,
+        c: f64,
+        b: bool,
+    }
+    impl OdeProblem for Ramp {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            if self.b {
+                dy[0] = 2.0;
+                dy[1] = 0.0;
+            } else {
+                dy[0] = self.a;
+                dy[1] = y[0];
+            }
+        }
+    }
+    impl EventSet for Ramp {
+        fn event_count(&self) -> usize {
+            usize::from(!self.b)
+        }
+        fn eval_events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
+            if !self.b {
+                g[0] = y[0] - self.c;
+            }
+        }
+        fn direction(&self, _i: usize) -> Direction {
+            Direction::Rising
+        }
+    }
+    impl HybridSystem for Ramp {
+        type Mode = bool;
+        fn mode(&self) -> bool {
+            self.b
+        }
+        fn initialize(&mut self, _t: f64, y: &mut [f64]) -> Result<()> {
+            self.b = y[0] >= self.c;
+            Ok(())
+        }
+        fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> Result<Transition<bool>> {
+            self.b = true;
+            Ok(Transition::Switch(true))
+        }
+    }
+
+    /// `Ramp` shifted by `±d` in `a` (`which = 0`) or in `c` (`which = 1`).
+    fn ramp_shift(a: f64, c: f64, which: usize, d: f64) -> ParameterShift<Ramp> {
+        let at = |s: f64| {
+            let (mut aa, mut cc) = (a, c);
+            if which == 0 {
+                aa += s;
+            } else {
+                cc += s;
+            }
+            Ramp { a: aa, c: cc, b: false }
+        };
+        ParameterShift { plus: at(d), minus: at(-d), delta: d, scale: 1.0 }
+    }
+
+    /// Through one switch whose time `τ = (c − x0)/a` moves with both parameters:
+    /// `x(T) = c + 2 (T − τ)` and `w(T) = w0 + x0 τ + a τ²/2` give `∂(x, w)/∂a =
+    /// (2τ/a, −x0 τ/a − τ²/2)` (through `∂f/∂p`) and `∂(x, w)/∂c = (1 − 2/a, c/a)`
+    /// (through `∂g/∂p` alone); the state columns are `[[2/a, 0], [−x0/a, 1]]`.
+    #[test]
+    fn parameter_column_through_a_moving_switch_matches_the_closed_form() {
+        let (a, c, x0, w0, t_end) = (1.5, 1.2, 0.25, 0.5, 2.0);
+        let tau = (c - x0) / a;
+        let exact = [[2.0 * tau / a, -x0 * tau / a - 0.5 * tau * tau], [1.0 - 2.0 / a, c / a]];
+        for m in METHODS {
+            for (which, want) in exact.iter().enumerate() {
+                let opts = Options::new(1e-10, 1e-12);
+                let y0 = [x0, w0];
+                let request = FlowRequest::new(m, 0.0, &y0, t_end, &opts);
+                let sys = Ramp { a, c, b: false };
+                let fl = flow_parameter_derivative(sys, ramp_shift(a, c, which, 1e-6), &request).unwrap();
+                assert_eq!(fl.switches.len(), 1, "{m}");
+                let err = (fl.parameter[0] - want[0]).abs().max((fl.parameter[1] - want[1]).abs());
+                assert!(err < 1e-8, "{m}, parameter {which}: {:?} vs {want:?}", fl.parameter);
+                assert!(max_diff(&fl.jacobian, &[[2.0 / a, 0.0], [-x0 / a, 1.0]]) < 1e-8, "{m}");
+            }
+        }
+    }
+
+    /// A start on the guard, where the shifted systems begin in other modes, is
+    /// refused with the time; a bad shift is refused before any step.
+    #[test]
+    fn parameter_on_a_mode_boundary_is_refused() {
+        let opts = Options::new(1e-8, 1e-10);
+        let request = FlowRequest::new("rodas5p", 0.0, &[1.2, 0.0], 1.0, &opts);
+        let err = flow_parameter_derivative(Ramp { a: 1.5, c: 1.2, b: false }, ramp_shift(1.5, 1.2, 1, 1e-6), &request)
+            .unwrap_err();
+        assert_eq!(err, SolverError::ParameterAtModeBoundary { t: 0.0 });
+        let mut bad = ramp_shift(1.5, 1.2, 0, 1e-6);
+        bad.delta = f64::NAN;
+        let err = flow_parameter_derivative(Ramp { a: 1.5, c: 1.2, b: false }, bad, &request).unwrap_err();
+        assert!(matches!(err, SolverError::InvalidOption(_)), "{err:?}");
     }
 
     const METHODS: [&str; 6] = ["rodas5p", "rodas4", "ros3p", "radau5", "bdf", "dopri5"];

@@ -4,7 +4,7 @@
 use stickslip_models::belt::coulomb_cycle;
 use stickslip_models::contact::cycle_summary;
 use stickslip_models::orbits::equilibrium::{locate_stability_change, steady_sliding};
-use stickslip_models::orbits::shooting::{periodic_orbit, ShootingOptions};
+use stickslip_models::orbits::shooting::{periodic_orbit, section_map, SectionMap, ShootingOptions};
 use stickslip_models::orbits::ModelSpec;
 use stickslip_models::run_model;
 use stickslip_solvers::{flow_derivative, DenseMatrix, FlowRequest};
@@ -96,6 +96,86 @@ fn flow_derivatives_agree_with_finite_differences() {
     let (e, fd) = worst_fd_mismatch(&b, &ob.state, ob.period);
     assert!(e < 1e-6, "belt: {e:e}");
     assert_same_multipliers(&ob.multipliers, &eigenvalues(&fd), "belt");
+}
+
+/// `dz/dp = −(DP − I)⁻¹ ∂P/∂p` and `dT/dp = ∂τ/∂z · dz/dp + ∂τ/∂p` along the
+/// branch of orbits through a fixed point of `map`.
+fn period_derivative(map: &SectionMap) -> f64 {
+    let n = map.residual.len();
+    let mut lu = stickslip_solvers::linalg::Lu::new(n);
+    let a = lu.matrix_mut();
+    a.as_mut_slice().copy_from_slice(map.state_jacobian.as_slice());
+    for i in 0..n {
+        a[(i, i)] -= 1.0;
+    }
+    lu.factor().unwrap();
+    let mut dz: Vec<f64> = map.parameter_derivative.iter().map(|v| -v).collect();
+    lu.solve_in_place(&mut dz);
+    map.time_gradient.iter().zip(&dz).map(|(g, d)| g * d).sum::<f64>() + map.time_parameter_derivative
+}
+
+/// The undamped Coulomb belt's period `T = slip + stick` of `coulomb_cycle`
+/// differentiated by hand (`a = (fs − fk)/k`, `ω² = k/m`, `D = vdr² + a²ω²`):
+/// `dT/dvdr = 2a/D − 2a/vdr²` and `dT/dfs = −2 vdr/(k D) + 2/(k vdr)`. The
+/// variational parameter column gives it along the branch: through the stick
+/// (where `v ≡ vdr` moves with the parameter), the guard `|k x − …| = fs` and the
+/// section level `v = vdr`, all of which depend on one of the two.
+#[test]
+fn coulomb_belt_period_derivative_matches_the_closed_form() {
+    let b = spec("belt", &[]);
+    let opts = ShootingOptions::default();
+    let o = periodic_orbit(&b, None, None, &opts).unwrap();
+    let (m, k, vdr, fs, fk) = (1.0, 100.0, 0.05, 2.0, 1.0);
+    let (a, w2) = ((fs - fk) / k, k / m);
+    let d = vdr * vdr + a * a * w2;
+    for (key, scale, want) in
+        [("vdr", vdr, 2.0 * a / d - 2.0 * a / (vdr * vdr)), ("fs", fs, -2.0 * vdr / (k * d) + 2.0 / (k * vdr))]
+    {
+        let map = section_map(&b, key, scale, &o.state, o.period, &opts).unwrap();
+        let got = period_derivative(&map);
+        assert!((got / want - 1.0).abs() < 1e-7, "dT/d{key}: {got} vs closed form {want}");
+    }
+}
+
+/// `∂P/∂p` and `∂τ/∂p` of the section map from the variational parameter column
+/// (rodas5p at the default rtol 1e-10) against central differences of the map
+/// in the parameter (radau5 at rtol 1e-12, steps 1e-5 of the parameter), to 1e-6
+/// relative to `max(|entry|, scale_i / |p|)`: the grinder in phase I in the feed
+/// velocity (which moves the frame's drift and the section level too) and the
+/// friction level, and the falling-law belt in the belt speed and the static limit.
+#[test]
+fn section_map_parameter_derivatives_agree_with_finite_differences() {
+    let cases = [
+        (spec("grinder", &[]), "v0"),
+        (spec("grinder", &[]), "f0"),
+        (spec("belt", &[("friction", "falling"), ("c", "0.5")]), "vdr"),
+        (spec("belt", &[("friction", "falling"), ("c", "0.5")]), "fs"),
+    ];
+    for (s, key) in &cases {
+        let opts = ShootingOptions::default();
+        let o = periodic_orbit(s, None, None, &opts).unwrap();
+        let p = s.number(key).unwrap();
+        let map = section_map(s, key, p.abs(), &o.state, o.period, &opts).unwrap();
+        let tight = ShootingOptions { method: "radau5".into(), rtol: 1e-12, ..ShootingOptions::default() };
+        let h = 1e-5 * p.abs();
+        let at = |q: f64| section_map(&s.with(key, q), key, p.abs(), &o.state, o.period, &tight).unwrap();
+        let (plus, minus) = (at(p + h), at(p - h));
+        let scale = s.build().unwrap().atol_scale;
+        let mut worst: f64 = 0.0;
+        for i in 0..scale.len() {
+            let fd = (plus.residual[i] - minus.residual[i]) / (2.0 * h);
+            let got = map.parameter_derivative[i];
+            worst = worst.max((fd - got).abs() / fd.abs().max(scale[i] / p.abs()));
+        }
+        assert!(worst < 1e-6, "{key}: dP/dp off by {worst:e}: {:?}", map.parameter_derivative);
+        let fd_tau = (plus.return_time - minus.return_time) / (2.0 * h);
+        let tau_err = (fd_tau - map.time_parameter_derivative).abs() / fd_tau.abs().max(o.period / p.abs());
+        assert!(
+            tau_err < 1e-6,
+            "{key}: dtau/dp {} vs differences {fd_tau} ({tau_err:e})",
+            map.time_parameter_derivative
+        );
+    }
 }
 
 /// The Floquet multipliers of an orbit (eigenvalues of its return map's

@@ -5,8 +5,11 @@
 //! each component's size; the equations are the fixed-point residual
 //! `P(z; p) − z = 0` and Keller's arclength condition `τ·(u − u_pred) = 0`,
 //! where `τ` is the branch's unit tangent (the null vector of `[DP − I | ∂P/∂p]`,
-//! oriented by the previous one). `DP` comes from the variational layer,
-//! `∂P/∂p` from central differences of two flows. The branch passes folds
+//! oriented by the previous one). `DP` and `∂P/∂p` come from one flow of the
+//! variational layer with a parameter column (`∂f/∂p` and `∂g/∂p` differenced at
+//! the same state, not two whole flows, whose tolerance-sized errors divided by
+//! the parameter step made `∂P/∂p`, and so the fold's test function, the least
+//! accurate column). The branch passes folds
 //! (where `p` turns back) without trouble, which is why it is arclength and not
 //! the parameter that steps.
 //!
@@ -26,7 +29,7 @@
 //! closes it.
 
 use super::equilibrium::{hopf_direction, locate_stability_change, natural_scales, steady_sliding};
-use super::shooting::{finish, periodic_orbit, residual, section_flow, PeriodicOrbit, ShootingOptions};
+use super::shooting::{finish, periodic_orbit, residual, section_flow_in_parameter, PeriodicOrbit, ShootingOptions};
 use super::{ModelSpec, OrbitError, Prepared, Result};
 use stickslip_solvers::linalg::Lu;
 use stickslip_solvers::DenseMatrix;
@@ -159,6 +162,7 @@ struct Scaled<'a> {
 }
 
 /// The branch at one corrected point.
+#[derive(Clone)]
 struct Point {
     u: Vec<f64>,
     tangent: Vec<f64>,
@@ -191,24 +195,19 @@ impl Scaled<'_> {
         let (p, z) = (self.param(u), self.state(u));
         let spec_p = self.spec.with(self.key, p);
         let sh = &self.opts.shooting;
-        let (frame, fl) = section_flow(&spec_p, &z, 0.25 * period, 10.0 * period, sh, true)?;
+        let sp = self.sigma[n];
+        let (frame, fl, r_p, _) =
+            section_flow_in_parameter(&spec_p, self.key, 1e-6 * sp, &z, 0.25 * period, 10.0 * period, sh)?;
         let r = residual(&frame, &fl, &z);
         let res = frame.scaled_norm(&r, &z);
         let dp = fl.return_map_jacobian(&frame.drift);
-        let sp = self.sigma[n];
-        let h = 1e-6 * sp;
-        let shifted = |q: f64| -> Result<Vec<f64>> {
-            let (fr, f) = section_flow(&self.spec.with(self.key, q), &z, 0.25 * period, 10.0 * period, sh, false)?;
-            Ok(residual(&fr, &f, &z))
-        };
-        let (rp, rm) = (shifted(p + h)?, shifted(p - h)?);
         let mut jac = DenseMatrix::zeros(n, n + 1);
         for i in 0..n {
             for j in 0..n {
                 let a = dp[(i, j)] - if i == j { 1.0 } else { 0.0 };
                 jac[(i, j)] = a * self.sigma[j] / self.sigma[i];
             }
-            jac[(i, n)] = (rp[i] - rm[i]) / (2.0 * h) * sp / self.sigma[i];
+            jac[(i, n)] = r_p[i] * sp / self.sigma[i];
         }
         let f = r.iter().zip(&self.sigma).map(|(a, s)| a / s).collect();
         let spec_owned = spec_p.clone();
@@ -534,17 +533,24 @@ fn trace(
         // Special points between `cur` and `next`.
         let (ta, tb) = (tests(sc, &cur), tests(sc, &next));
         for k in 0..3 {
-            if ta[k] * tb[k] < 0.0 {
-                if let Some(pt) = locate(sc, &cur, &next, ds, k, ta[k])? {
-                    let slot = match TYPES[k] {
-                        PointType::Fold => &mut branch.fold,
-                        PointType::Grazing => &mut branch.grazing,
-                        _ => &mut branch.period_doubling,
-                    };
-                    slot.get_or_insert(pt.param);
-                    progress(&pt);
-                    branch.points.push(pt);
-                }
+            // A test exactly zero at the new point (an orbit that touches
+            // sticking within the run's resolution without sticking) is the
+            // special point itself, with the step as its uncertainty.
+            let on_point = (tb[k] == 0.0 && ta[k] != 0.0).then(|| {
+                let mut bp = BranchPoint::of(p, next.orbit.clone(), Some(TYPES[k]));
+                bp.uncertainty = (p - sc.param(&cur.u)).abs();
+                bp
+            });
+            let located = if ta[k] * tb[k] < 0.0 { locate(sc, &cur, &next, ds, k, ta[k])? } else { on_point };
+            if let Some(pt) = located {
+                let slot = match TYPES[k] {
+                    PointType::Fold => &mut branch.fold,
+                    PointType::Grazing => &mut branch.grazing,
+                    _ => &mut branch.period_doubling,
+                };
+                slot.get_or_insert(pt.param);
+                progress(&pt);
+                branch.points.push(pt);
             }
         }
         if p < lo || p > hi {
@@ -573,7 +579,10 @@ fn trace(
 
 /// Bisection in arclength from `cur` (step `ds`) for the zero of test `k`, whose
 /// value at `cur` is `at_cur`; every trial point is corrected onto the branch.
-/// `None` if a trial point cannot be corrected.
+/// A trial that cannot be corrected ends the bisection; the bracket reached is
+/// then the answer if it is narrower than a thousandth of the step or than
+/// `1e-6` of the parameter (six significant digits, what the study reports),
+/// else `None`.
 fn locate(sc: &Scaled<'_>, cur: &Point, next: &Point, ds: f64, k: usize, at_cur: f64) -> Result<Option<BranchPoint>> {
     let (mut a, mut b) = (0.0, ds);
     let (mut p_a, mut p_b) = (sc.param(&cur.u), sc.param(&next.u));
@@ -600,15 +609,26 @@ fn locate(sc: &Scaled<'_>, cur: &Point, next: &Point, ds: f64, k: usize, at_cur:
             break;
         }
     }
-    // A bisection cut short before it narrowed the step's bracket a thousandfold
-    // (a trial that could not be corrected) located nothing.
+    // A bisection cut short before it narrowed the bracket (a trial that could
+    // not be corrected: Newton cycles on the kink of the return map at a
+    // grazing) located nothing. Where the bracket is already narrow, the end
+    // point nearer the zero is the answer, to the bracket's width.
     let width = (sc.param(&next.u) - sc.param(&cur.u)).abs();
-    let narrowed = (p_b - p_a).abs() <= 1e-3 * width || (b - a) <= 1e-3 * ds;
-    Ok(best.filter(|_| narrowed).map(|(_, pt)| {
-        let mut bp = BranchPoint::of(sc.param(&pt.u), pt.orbit, Some(TYPES[k]));
-        bp.uncertainty = 0.5 * (p_b - p_a).abs();
-        bp
-    }))
+    let narrowed = (p_b - p_a).abs() <= 1e-3 * width
+        || (b - a) <= 1e-3 * ds
+        || (p_b - p_a).abs() <= 1e-6 * p_a.abs().max(p_b.abs());
+    if !narrowed {
+        return Ok(None);
+    }
+    let at_next = tests(sc, next)[k];
+    let (end_value, end) = if at_cur.abs() <= at_next.abs() { (at_cur, cur) } else { (at_next, next) };
+    let pt = match best {
+        Some((v, pt)) if v.abs() <= end_value.abs() => pt,
+        _ => end.clone(),
+    };
+    let mut bp = BranchPoint::of(sc.param(&pt.u), pt.orbit, Some(TYPES[k]));
+    bp.uncertainty = 0.5 * (p_b - p_a).abs();
+    Ok(Some(bp))
 }
 
 /// The end of the stick–slip orbits from a located smooth fold and a located

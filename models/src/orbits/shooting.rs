@@ -15,7 +15,10 @@ use super::{eigenvalues, Frame, ModelSpec, OrbitError, Prepared, Result};
 use crate::contact::ContactMode;
 use crate::run::run_model;
 use stickslip_solvers::linalg::Lu;
-use stickslip_solvers::{flow, flow_derivative, DenseMatrix, FlowDerivative, FlowRequest, OdeProblem, SolverError};
+use stickslip_solvers::{
+    flow, flow_derivative, flow_parameter_derivative, DenseMatrix, FlowDerivative, FlowRequest, OdeProblem,
+    ParameterShift, SolverError,
+};
 
 /// How to compute a periodic orbit.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,6 +115,100 @@ pub(crate) fn section_flow(
         .with_scale(frame.scale.clone());
     let fl = integrate(problem, &request)?;
     Ok((frame, fl))
+}
+
+/// [`section_flow`] with the sensitivities to `z` and to the number parameter
+/// `key` of `spec`, and the residual's derivative in it, `∂(P(z) − z)/∂p`: the
+/// parameter column of the variational equation (`∂f/∂p` and the guards' `∂g/∂p`
+/// by central differences of the model built at `p ± delta`, at the same state),
+/// plus the movement of the section's level and of the frame's drift with `p`.
+pub(crate) fn section_flow_in_parameter(
+    spec: &ModelSpec,
+    key: &str,
+    delta: f64,
+    z: &[f64],
+    min_time: f64,
+    t_max: f64,
+    opts: &ShootingOptions,
+) -> Result<(Frame, FlowDerivative<ContactMode>, Vec<f64>, f64)> {
+    let p = spec.number(key)?;
+    let (p_plus, p_minus) = (p + delta, p - delta);
+    let (plus, frame_plus) = Prepared::new(&spec.with(key, p_plus))?.split();
+    let (minus, frame_minus) = Prepared::new(&spec.with(key, p_minus))?.split();
+    let (problem, frame) = Prepared::new(spec)?.split();
+    let t0 = frame.t0;
+    let flow_opts = frame.options(opts)?;
+    let request = FlowRequest::new(&opts.method, t0, z, t0 + t_max, &flow_opts)
+        .with_section(frame.section(t0 + min_time))
+        .with_scale(frame.scale.clone());
+    let half = 0.5 * (p_plus - p_minus);
+    let shift = ParameterShift { plus, minus, delta: half, scale: delta.max(p.abs()) };
+    let fl = flow_parameter_derivative(problem, shift, &request)?;
+    let inv = 0.5 / half;
+    let drift_p: Vec<f64> = frame_plus.drift.iter().zip(&frame_minus.drift).map(|(a, b)| (a - b) * inv).collect();
+    let level_p = (frame_plus.steady_velocity() - frame_minus.steady_velocity()) * inv;
+    let missing = || OrbitError::Unsupported("the section flow carried no parameter sensitivity".into());
+    let r_p = fl.return_map_parameter_derivative(t0, &frame.drift, &drift_p, level_p).ok_or_else(missing)?;
+    let tau_p = fl.hitting_time_parameter_derivative(level_p).ok_or_else(missing)?;
+    Ok((frame, fl, r_p, tau_p))
+}
+
+/// The return map to the section at one point `(z, p)`, with its derivatives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionMap {
+    /// `P(z) − z` in the frame `y − t d`.
+    pub residual: Vec<f64>,
+    /// `DP = ∂P/∂z`.
+    pub state_jacobian: DenseMatrix,
+    /// `∂P/∂p`.
+    pub parameter_derivative: Vec<f64>,
+    /// The return time `τ` (from the model's initial time).
+    pub return_time: f64,
+    /// `∂τ/∂z`.
+    pub time_gradient: Vec<f64>,
+    /// `∂τ/∂p`.
+    pub time_parameter_derivative: f64,
+}
+
+/// The return map from `z` to the section (the sliding velocity falling through
+/// its steady value, counted after `0.25 period_hint`) of the model `spec`, and
+/// its derivatives in `z` and in its number parameter `key`, from one flow of
+/// the variational equation with a parameter column (differences of the model
+/// at `key ± delta` at the same states, `delta = 1e-6 max(|p|, param_scale)`).
+/// Along a branch of orbits `P(z; p) = z` these give `dz/dp = −(DP − I)⁻¹ ∂P/∂p`
+/// and the period's `dT/dp = ∂τ/∂z · dz/dp + ∂τ/∂p`.
+///
+/// # Errors
+/// As [`periodic_orbit`]'s flows; an unknown parameter; a shifted model outside
+/// its parameter ranges; [`SolverError::ParameterAtModeBoundary`].
+pub fn section_map(
+    spec: &ModelSpec,
+    key: &str,
+    param_scale: f64,
+    z: &[f64],
+    period_hint: f64,
+    opts: &ShootingOptions,
+) -> Result<SectionMap> {
+    let p = spec.number(key)?;
+    if !(period_hint.is_finite() && period_hint > 0.0 && param_scale.is_finite() && param_scale > 0.0) {
+        return Err(OrbitError::InvalidInput(format!(
+            "period hint {period_hint:e} and parameter scale {param_scale:e} must be positive and finite"
+        )));
+    }
+    let delta = 1e-6 * p.abs().max(param_scale);
+    let (frame, fl, r_p, tau_p) =
+        section_flow_in_parameter(spec, key, delta, z, 0.25 * period_hint, 10.0 * period_hint, opts)?;
+    let residual = residual(&frame, &fl, z);
+    let state_jacobian = fl.return_map_jacobian(&frame.drift);
+    let hit = fl.hit.as_ref().ok_or(OrbitError::Solver(SolverError::SectionNotReached { t: fl.t }))?;
+    Ok(SectionMap {
+        residual,
+        state_jacobian,
+        parameter_derivative: r_p,
+        return_time: fl.t - frame.t0,
+        time_gradient: hit.time_gradient.clone(),
+        time_parameter_derivative: tau_p,
+    })
 }
 
 /// `P(z) − z` (the first `n`) of a section flow, in the frame `y − t d`.
