@@ -454,6 +454,64 @@ fn held_ramp_branch_folds_smoothly_above_the_hopf_point() {
     assert!(!above.persists && above.amplitude < 0.2 * above.amplitude_start, "{above:?}");
 }
 
+/// Stick durations of the last `k` complete sticks of a forward run from rest
+/// (rodas5p, rtol 1e-9, to `t_end`).
+fn last_sticks(s: &ModelSpec, t_end: f64, k: usize) -> Vec<f64> {
+    use stickslip_models::contact::ContactMode;
+    let mut inst = s.build().unwrap();
+    inst.t_end = t_end;
+    let opts = inst.default_options(1e-9);
+    let run = run_model(inst, "rodas5p", opts, &[], false).unwrap();
+    let mut sticks = Vec::new();
+    let mut entered = None;
+    for sw in &run.switches {
+        if sw.to == ContactMode::Stick {
+            entered = Some(sw.t);
+        } else if let (ContactMode::Stick, Some(t)) = (sw.from, entered.take()) {
+            sticks.push(sw.t - t);
+        }
+    }
+    assert!(sticks.len() > k, "{} sticks", sticks.len());
+    sticks[sticks.len() - k..].to_vec()
+}
+
+/// A real period doubling. The grinder with a heavy workpiece on a soft, weakly
+/// damped chuck (`m2 = 208 kg`, `k2 = 5e6 N/m`, `c2 = 100 N s/m`: two masses
+/// alike, the second mode weakly coupled) has a stick–slip orbit that loses its
+/// stability as `v0` falls through about 0.72 mm/s, a real multiplier passing
+/// through −1. The continuation must locate it with a multiplier at −1. The
+/// expected behaviour on either side comes from outside the continuation:
+/// shooting finds a real multiplier below −1 at 0.70 mm/s and every non-trivial
+/// one inside the unit circle at 0.75 mm/s, and plain forward runs from rest
+/// (6 s, about 260 cycles) settle onto cycles whose stick durations alternate 2 %
+/// below the located point (a period-2 orbit: equal every other cycle) and are
+/// all equal 5 % above it.
+#[test]
+fn period_doubling_is_located_where_forward_runs_start_to_alternate() {
+    use stickslip_models::orbits::continuation::{continue_branch, ContinuationOptions, PointType};
+    let g = spec("grinder", &[("m2", "208"), ("k2", "5e6"), ("c2", "100"), ("t_end", "3")]);
+    let branch = continue_branch(&g, "v0", 7.6e-4, 6.9e-4, &ContinuationOptions::default(), &mut |_| {}).unwrap();
+    let pd = branch.period_doubling.unwrap();
+    assert!(pd > 7.0e-4 && pd < 7.5e-4, "period doubling at {pd}");
+    let at = branch.points.iter().find(|p| p.point_type == Some(PointType::PeriodDoubling)).unwrap();
+    let m = &at.orbit.as_ref().unwrap().multipliers;
+    assert!(m.iter().any(|mu| (mu[0] + 1.0).hypot(mu[1]) < 1e-3), "multipliers at the point {m:?}");
+    let sh = ShootingOptions::default();
+    let below = periodic_orbit(&g.with("v0", 7e-4), None, None, &sh).unwrap();
+    assert!(below.multipliers.iter().any(|mu| mu[0] < -1.0 && mu[1].abs() < 1e-9), "{:?}", below.multipliers);
+    let above = periodic_orbit(&g.with("v0", 7.5e-4), None, None, &sh).unwrap();
+    assert!(above.stable(), "{:?}", above.multipliers);
+    let rel = |a: f64, b: f64| (a - b).abs() / a.max(b);
+    let d = last_sticks(&g.with("v0", 0.98 * pd), 6.0, 10);
+    for w in d.windows(3) {
+        assert!(rel(w[0], w[1]) > 1e-2 && rel(w[0], w[2]) < 1e-5, "below: not period 2: {d:?}");
+    }
+    let d = last_sticks(&g.with("v0", 1.05 * pd), 6.0, 10);
+    for w in d.windows(2) {
+        assert!(rel(w[0], w[1]) < 1e-5, "above: not period 1: {d:?}");
+    }
+}
+
 fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
     (0..a.len().max(b.len())).map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0)).collect()
 }

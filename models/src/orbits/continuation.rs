@@ -29,7 +29,9 @@
 //! closes it.
 
 use super::equilibrium::{hopf_direction, locate_stability_change, natural_scales, steady_sliding};
-use super::shooting::{finish, periodic_orbit, residual, section_flow_in_parameter, PeriodicOrbit, ShootingOptions};
+use super::shooting::{
+    at_noise_floor, finish, periodic_orbit, residual, section_flow_in_parameter, PeriodicOrbit, ShootingOptions,
+};
 use super::{ModelSpec, OrbitError, Prepared, Result};
 use stickslip_solvers::linalg::Lu;
 use stickslip_solvers::DenseMatrix;
@@ -251,12 +253,8 @@ impl Scaled<'_> {
             residuals.push(ev.res);
             let plane: f64 = tangent.iter().zip(u.iter().zip(u_pred)).map(|(t, (a, b))| t * (a - b)).sum();
             let tol = 10.0 * self.opts.shooting.rtol;
-            // Converged, or stalled at the flows' noise floor. The floor is tighter
-            // than the shooting's (1e3 rtol), which let the continuation accept
-            // spurious orbits past the grazing (docs/results.md 2.1). Near a grazing the return map is not smooth (orbits that touch
-            // sticking), Newton cycles well above that floor, and the point is
-            // refused: a residual cycle is not a solution.
-            let floor = it >= 2 && ev.res >= 0.5 * residuals[it - 2] && ev.res <= 1e2 * self.opts.shooting.rtol;
+            // Converged, or stalled at the flows' noise floor.
+            let floor = at_noise_floor(&residuals, self.opts.shooting.rtol);
             if (ev.res <= tol || floor) && plane.abs() <= 1e3 * tol {
                 let t = Self::tangent(&ev.jac, tangent)?;
                 let mut orbit = (ev.describe)()?;

@@ -277,7 +277,7 @@ pub fn periodic_orbit(
         let dp = fl.return_map_jacobian(&frame.drift);
         let period = fl.t - frame.t0;
         (t_max, min_time) = (10.0 * period, 0.25 * period);
-        if res <= 10.0 * opts.rtol || (newton.len() > 2 && res >= newton[newton.len() - 2] && res <= 1e3 * opts.rtol) {
+        if res <= 10.0 * opts.rtol || at_noise_floor(&newton, opts.rtol) {
             return finish(spec, &frame, fl, z, dp, newton, opts);
         }
         let a = lu.matrix_mut();
@@ -297,6 +297,18 @@ pub fn periodic_orbit(
         }
     }
     Err(OrbitError::NoConvergence { iterations: opts.max_iterations, residuals: newton })
+}
+
+/// Whether Newton's scaled residuals have stalled at the flows' noise floor:
+/// the last one no lower than half the one two iterations back (a 2-cycle
+/// counts) and at most `1e2 rtol`. The one rule of shooting and of the
+/// continuation's corrector. A looser floor (shooting had `1e3 rtol`) let the
+/// continuation accept spurious orbits past the grazing (docs/results.md 2.1);
+/// near a grazing the return map is not smooth, Newton cycles above the floor,
+/// and the point is refused: a residual cycle is not a solution.
+pub(crate) fn at_noise_floor(residuals: &[f64], rtol: f64) -> bool {
+    let k = residuals.len();
+    k >= 3 && residuals[k - 1] >= 0.5 * residuals[k - 3] && residuals[k - 1] <= 1e2 * rtol
 }
 
 /// Multipliers, stick time and velocity range of the converged orbit through `z`.
