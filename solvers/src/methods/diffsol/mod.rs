@@ -217,6 +217,18 @@ where
         // Dense matrices on the dense backends, the declared pattern (a band as a
         // pattern) on the sparse one; checked as for our methods (size, pattern).
         let solver = if B::SPARSE { LinearSolver::Sparse } else { LinearSolver::Dense };
+        // The backend decides the storage here; a `linear_solver` asking for
+        // another one is refused, not ignored.
+        if !matches!(opts.linear_solver, LinearSolver::Auto) && opts.linear_solver != solver {
+            return Err(SolverError::InvalidOption(format!(
+                "{}: linear_solver={} does not apply: diffsol's storage is chosen by diffsol.backend ({} here, {}; \
+                 diffsol has no band LU, faer-sparse takes a band as a sparsity pattern)",
+                method.name(),
+                opts.linear_solver.name(),
+                B::KIND.name(),
+                if B::SPARSE { "sparse LU" } else { "dense LU" },
+            )));
+        }
         let storage = Storage::for_problem(&problem, solver, method.name(), "diffsol.backend=faer-sparse")?;
         check_state(n, t0, y0)?;
         let mass = OwnedMass::from_problem(problem.mass(), n).map_err(SolverError::InvalidProblem)?;
@@ -956,6 +968,34 @@ mod tests {
         integrate_to(&mut s, 1.0).unwrap();
         let exact = (-1.0f64).exp();
         assert!(s.y().iter().all(|&y| (y - exact).abs() < 1e-6), "{}", s.y()[0]);
+    }
+
+    /// `linear_solver` reaches the adapter: a storage the backend does not use is
+    /// refused (it was ignored), the backend's own one and `auto` are taken.
+    #[test]
+    fn a_linear_solver_other_than_the_backends_is_refused() {
+        use crate::options::LinearSolver;
+        let n = 4;
+        for (b, own) in [
+            (DiffsolBackend::Nalgebra, LinearSolver::Dense),
+            (DiffsolBackend::Faer, LinearSolver::Dense),
+            (DiffsolBackend::FaerSparse, LinearSolver::Sparse),
+        ] {
+            for ls in LinearSolver::ALL {
+                let opts = Options::new(1e-8, 1e-10).with_linear_solver(ls);
+                let made = make(Diagonal(n), DiffsolMethod::Bdf, b, &vec![1.0; n], opts);
+                if ls == LinearSolver::Auto || ls == own {
+                    assert!(made.is_ok(), "{b:?} {ls:?}");
+                } else {
+                    match made {
+                        Err(SolverError::InvalidOption(m)) => {
+                            assert!(m.contains("diffsol.backend") && m.contains(ls.name()), "{m}");
+                        }
+                        other => panic!("{b:?} {ls:?}: {:?}", other.map(|_| ())),
+                    }
+                }
+            }
+        }
     }
 
     /// A right-hand side that becomes NaN for t > 0.5.
