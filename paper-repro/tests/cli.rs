@@ -725,6 +725,12 @@ fn orbit_commands_refuse_bad_input() {
         assert_error(args, 2);
     }
     assert!(!std::path::Path::new("x").exists(), "bad input must not create the output directory");
+    // A start on the edge of the parameter's range, where the parameter
+    // derivative's shifted model (c1 < 0) does not exist: exit 2, saying so.
+    let edge = ["bifurcation", "--param", "c1", "--from", "0", "--to", "1e5", "--out", "x"];
+    assert_error(&edge, 2);
+    assert!(stderr(&run(&edge)).contains("inside its range"));
+    assert!(!std::path::Path::new("x").exists());
     assert_error(&["periodic-orbit", "--model", "grinder", "--set", "v0=3e-3"], 1);
     // The settings reach the flows: too few steps allowed fails the flow (exit 1);
     // an h_max that only costs steps gives the same orbit.

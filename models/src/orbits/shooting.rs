@@ -133,8 +133,21 @@ pub(crate) fn section_flow_in_parameter(
 ) -> Result<(Frame, FlowDerivative<ContactMode>, Vec<f64>, f64)> {
     let p = spec.number(key)?;
     let (p_plus, p_minus) = (p + delta, p - delta);
-    let (plus, frame_plus) = Prepared::new(&spec.with(key, p_plus))?.split();
-    let (minus, frame_minus) = Prepared::new(&spec.with(key, p_minus))?.split();
+    let shifted = |q: f64| {
+        let refused = |m: String| {
+            OrbitError::InvalidInput(format!(
+                "the derivative in '{key}' at {p:e} takes the model at {key} = {p:e} ± {delta:e} (a central \
+                 difference), which is refused ({m}): keep the parameter that far inside its range"
+            ))
+        };
+        Prepared::new(&spec.with(key, q)).map(Prepared::split).map_err(|e| match e {
+            OrbitError::InvalidInput(m) => refused(m),
+            OrbitError::Model(m) => refused(m.to_string()),
+            e => e,
+        })
+    };
+    let (plus, frame_plus) = shifted(p_plus)?;
+    let (minus, frame_minus) = shifted(p_minus)?;
     let (problem, frame) = Prepared::new(spec)?.split();
     let t0 = frame.t0;
     let flow_opts = frame.options(opts)?;
