@@ -1053,55 +1053,9 @@ mod tests {
         }
     }
 
-    /// Mode A: `x' = 1, w' = x` until `x = 1`; mode B: `x' = 2, w' = 0`.
-    #[derive(Debug)]
-    struct TwoModes {
-        b: bool,
-    }
-    impl OdeProblem for TwoModes {
-        fn dim(&self) -> usize {
-            2
-        }
-        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-            if self.b {
-                dy[0] = 2.0;
-                dy[1] = 0.0;
-            } else {
-                dy[0] = 1.0;
-                dy[1] = y[0];
-            }
-        }
-    }
-    impl EventSet for TwoModes {
-        fn event_count(&self) -> usize {
-            usize::from(!self.b)
-        }
-        fn eval_events(&self, _t: f64, y: &[f64], g: &mut [f64]) {
-            if !self.b {
-                g[0] = y[0] - 1.0;
-            }
-        }
-        fn direction(&self, _i: usize) -> Direction {
-            Direction::Rising
-        }
-    }
-    impl HybridSystem for TwoModes {
-        type Mode = bool;
-        fn mode(&self) -> bool {
-            self.b
-        }
-        fn initialize(&mut self, _t: f64, y: &mut [f64]) -> Result<()> {
-            self.b = y[0] >= 1.0;
-            Ok(())
-        }
-        fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> Result<Transition<bool>> {
-            self.b = true;
-            Ok(Transition::Switch(true))
-        }
-    }
-
     /// Mode A: `x' = a, w' = x` until `x = c`; mode B: `x' = 2, w' = 0`. The
-    /// parameters enter the vector field (`a`) and the guard (`c`).
+    /// parameters enter the vector field (`a`) and the guard (`c`); `a = c = 1`
+    /// is the fixed two-mode system of the saltation test.
     #[derive(Debug)]
     struct Ramp {
         a: f64,
@@ -1230,7 +1184,7 @@ mod tests {
         let x0 = 0.25;
         for m in METHODS {
             let opts = Options::new(1e-10, 1e-12);
-            let sys = TwoModes { b: false };
+            let sys = Ramp { a: 1.0, c: 1.0, b: false };
             let fl = flow_derivative(sys, &FlowRequest::new(m, 0.0, &[x0, 0.5], 2.0, &opts)).unwrap();
             assert_eq!(fl.switches.len(), 1, "{m}");
             assert!(max_diff(&fl.jacobian, &[[2.0, 0.0], [-x0, 1.0]]) < 1e-8, "{m}: {:?}", fl.jacobian);
