@@ -955,6 +955,40 @@ pub fn flow_derivative<H: HybridSystem + 'static>(
 /// As [`flow_derivative`]; an invalid shift ([`Variational::with_parameter`]);
 /// [`SolverError::ParameterAtModeBoundary`] where the shifted systems switch
 /// otherwise than the system.
+///
+/// # Example
+/// ```
+/// use stickslip_solvers::{
+///     flow_parameter_derivative, EventSet, FlowRequest, HybridSystem, OdeProblem, Options, ParameterShift,
+///     Transition,
+/// };
+/// /// `x' = v, v' = -k x`: one mode, no guards; the parameter is `k`.
+/// struct Spring(f64);
+/// impl OdeProblem for Spring {
+///     fn dim(&self) -> usize { 2 }
+///     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) { dy[0] = y[1]; dy[1] = -self.0 * y[0]; }
+/// }
+/// impl EventSet for Spring {
+///     fn event_count(&self) -> usize { 0 }
+///     fn eval_events(&self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+/// }
+/// impl HybridSystem for Spring {
+///     type Mode = ();
+///     fn mode(&self) {}
+///     fn initialize(&mut self, _t: f64, _y: &mut [f64]) -> stickslip_solvers::Result<()> { Ok(()) }
+///     fn transition(&mut self, _t: f64, _y: &mut [f64], _f: &[usize]) -> stickslip_solvers::Result<Transition<()>> {
+///         Ok(Transition::Continue)
+///     }
+/// }
+/// let (k, d) = (1.0, 1e-6);
+/// let shift = ParameterShift { plus: Spring(k + d), minus: Spring(k - d), delta: d, scale: 1.0 };
+/// let opts = Options::new(1e-10, 1e-12);
+/// let t = std::f64::consts::FRAC_PI_2;
+/// let fl = flow_parameter_derivative(Spring(k), shift, &FlowRequest::new("rodas5p", 0.0, &[1.0, 0.0], t, &opts))?;
+/// // x = cos(√k t), so ∂x/∂k = −t sin(√k t) / (2√k) = −π/4 at k = 1, t = π/2.
+/// assert!((fl.parameter[0] + std::f64::consts::FRAC_PI_4).abs() < 1e-7);
+/// # Ok::<(), stickslip_solvers::SolverError>(())
+/// ```
 pub fn flow_parameter_derivative<H: HybridSystem + 'static>(
     system: H,
     shift: ParameterShift<H>,
