@@ -243,6 +243,7 @@ impl Options {
             "bdf.ndf" => self.bdf.ndf = flag()?,
             "bdf.nonnegative" => self.bdf.nonnegative = flag()?,
             "bdf.eta_max_fx" => self.bdf.eta_max_fx = number()?,
+            "bdf.newton_coef" => self.bdf.newton_coef = number()?,
             "erk.detect_stiffness" => self.erk.detect_stiffness = flag()?,
             "diffsol.backend" => {
                 self.diffsol.backend = match value {
@@ -408,6 +409,10 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
         "bdf.eta_max_fx",
         "bdf: keep the step after an accepted step unless it can grow by at least this ratio (>= 1; CVODE's eta_max_fx); default 1.5",
     ),
+    (
+        "bdf.newton_coef",
+        "bdf: stop Newton when its distance to the corrector's solution is below this fraction of the error-test tolerance, in (0, 1] (CVODE's nlscoef); default 0.1",
+    ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
     ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra, faer or faer-sparse; default nalgebra (diffsol's own default)"),
     (
@@ -475,6 +480,23 @@ mod tests {
         for bad in ["0.99", "NaN", "inf", "-1"] {
             let mut o = Options::new(1e-6, 1e-8);
             o.set("bdf.eta_max_fx", bad).unwrap();
+            assert!(o.validate(2).is_err(), "{bad}");
+        }
+    }
+
+    /// `bdf.newton_coef` reaches the BDF options, CVODE's default 0.1, held to
+    /// `(0, 1]` (0 would never converge, above 1 accepts an iterate farther from
+    /// the corrector's solution than the error test's whole tolerance).
+    #[test]
+    fn bdf_newton_coefficient() {
+        let mut o = Options::new(1e-6, 1e-8);
+        assert_eq!(o.bdf.newton_coef, 0.1, "CVODE's default");
+        o.set("bdf.newton_coef", "0.01").unwrap();
+        assert_eq!(o.bdf.newton_coef, 0.01);
+        assert!(o.validate(2).is_ok());
+        for bad in ["0", "1.5", "NaN", "inf", "-0.1"] {
+            let mut o = Options::new(1e-6, 1e-8);
+            o.set("bdf.newton_coef", bad).unwrap();
             assert!(o.validate(2).is_err(), "{bad}");
         }
     }

@@ -158,6 +158,13 @@ pub struct BdfOptions {
     /// Nordsieck step change costs a rescaling and possibly a new LU, so CVODE only
     /// changes when it gains 50 %. Shrinking before a failure is never proactive.
     pub eta_max_fx: f64,
+    /// The corrector's convergence coefficient: Newton stops when its distance
+    /// to the corrector's solution is below this fraction of the error-test
+    /// tolerance (CVODE's `nlscoef` of `CVodeSetNonlinConvCoef`, default 0.1 there
+    /// and here; in `(0, 1]`). Smaller values converge each step further: fewer
+    /// error-test failures and fewer steps at equal accuracy on the test set, but a
+    /// less accurate run at equal tolerance (docs/performance.md §4).
+    pub newton_coef: f64,
 }
 
 impl Default for BdfOptions {
@@ -169,6 +176,7 @@ impl Default for BdfOptions {
             ndf: false,
             nonnegative: true,
             eta_max_fx: ETA_MAX_FX,
+            newton_coef: newton::NEWTON_COEF,
         }
     }
 }
@@ -192,6 +200,12 @@ impl BdfOptions {
             return Err(SolverError::InvalidOption(format!(
                 "bdf.eta_max_fx must be a finite number >= 1, got {}",
                 self.eta_max_fx
+            )));
+        }
+        if !(self.newton_coef.is_finite() && self.newton_coef > 0.0 && self.newton_coef <= 1.0) {
+            return Err(SolverError::InvalidOption(format!(
+                "bdf.newton_coef must lie in (0, 1], got {}",
+                self.newton_coef
             )));
         }
         Ok(())
@@ -693,7 +707,7 @@ impl<P: OdeProblem> Bdf<P> {
             self.tq[2] *= ndf_error_factor(q);
             self.tq[3] *= ndf_error_factor(q + 1);
         }
-        self.tq[4] = newton::NEWTON_COEF / self.tq[2];
+        self.tq[4] = self.bdf.newton_coef / self.tq[2];
         self.gamma = self.h / self.l1_corr;
     }
 

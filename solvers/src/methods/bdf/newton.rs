@@ -9,7 +9,8 @@ use crate::fd;
 use crate::problem::{MassMatrix, OdeProblem};
 use crate::stepper::all_finite;
 
-/// The Newton test asks for `‖δ‖ min(1, ρ) ≤ NEWTON_COEF / tq_2` (CVODE's `nlscoef`).
+/// Default of [`super::BdfOptions::newton_coef`]: the Newton test asks for the
+/// distance to the corrector's solution `≤ newton_coef / tq_2` (CVODE's `nlscoef`).
 pub(super) const NEWTON_COEF: f64 = 0.1;
 /// Iterations per attempt.
 const MAX_ITERS: usize = 3;

@@ -220,6 +220,25 @@ fn adaptive_ndf_run_meets_the_tolerance() {
     }
 }
 
+/// `bdf.newton_coef` reaches the corrector: a tighter coefficient iterates more
+/// per step (more Newton iterations per attempted step on the nonlinear Riccati
+/// test problem), and either setting meets the tolerance against its closed form
+/// `y(10) = 1/11`.
+#[test]
+fn newton_coefficient_tightens_the_corrector() {
+    let run = |coef: f64| {
+        let mut opts = Options::new(1e-8, 1e-8);
+        opts.bdf.newton_coef = coef;
+        let mut s = Bdf::new(Riccati, 0.0, &[1.0], opts).unwrap();
+        integrate_to(&mut s, 10.0).unwrap();
+        assert!((s.y()[0] - 1.0 / 11.0).abs() < 20.0 * 1e-8, "coef {coef}: {}", s.y()[0]);
+        let st = *s.stats();
+        st.newton_iters as f64 / (st.steps + st.rejected) as f64
+    };
+    let (loose, tight) = (run(0.1), run(1e-3));
+    assert!(tight > loose, "iterations per attempt: {tight} at 1e-3 against {loose} at 0.1");
+}
+
 #[test]
 fn dense_output_matches_the_step_ends_and_is_accurate_inside() {
     let mut s = Bdf::new(Riccati, 0.0, &[1.0], Options::new(1e-9, 1e-9)).unwrap();
