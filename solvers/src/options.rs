@@ -411,7 +411,7 @@ pub const SOLVER_KEYS: &[(&str, &str)] = &[
     ),
     (
         "bdf.newton_coef",
-        "bdf: stop Newton when its distance to the corrector's solution is below this fraction of the error-test tolerance, in (0, 1] (CVODE's nlscoef); default 0.1",
+        "bdf: stop Newton when its distance to the corrector's solution is below this fraction of the error-test tolerance, in [1e-6, 1] (CVODE's nlscoef); default 0.1",
     ),
     ("erk.detect_stiffness", "dopri5, tsit5: stop with a 'problem is stiff' error when stiffness is detected; default true"),
     ("diffsol.backend", "diffsol-*: diffsol's linear-algebra backend, nalgebra, faer or faer-sparse; default nalgebra (diffsol's own default)"),
@@ -485,8 +485,9 @@ mod tests {
     }
 
     /// `bdf.newton_coef` reaches the BDF options, CVODE's default 0.1, held to
-    /// `(0, 1]` (0 would never converge, above 1 accepts an iterate farther from
-    /// the corrector's solution than the error test's whole tolerance).
+    /// `[1e-6, 1]` (far below, the corrector would have to converge past rounding;
+    /// above 1 it accepts an iterate farther from the corrector's solution than the
+    /// error test's whole tolerance).
     #[test]
     fn bdf_newton_coefficient() {
         let mut o = Options::new(1e-6, 1e-8);
@@ -494,7 +495,7 @@ mod tests {
         o.set("bdf.newton_coef", "0.01").unwrap();
         assert_eq!(o.bdf.newton_coef, 0.01);
         assert!(o.validate(2).is_ok());
-        for bad in ["0", "1.5", "NaN", "inf", "-0.1"] {
+        for bad in ["0", "1e-7", "1.5", "NaN", "inf", "-0.1"] {
             let mut o = Options::new(1e-6, 1e-8);
             o.set("bdf.newton_coef", bad).unwrap();
             assert!(o.validate(2).is_err(), "{bad}");

@@ -163,7 +163,9 @@ pub struct BdfOptions {
     /// tolerance (CVODE's `nlscoef` of `CVodeSetNonlinConvCoef`, default 0.1 there
     /// and here; in `(0, 1]`). Smaller values converge each step further: fewer
     /// error-test failures and fewer steps at equal accuracy on the test set, but a
-    /// less accurate run at equal tolerance (docs/performance.md §4).
+    /// less accurate run at equal tolerance (docs/performance.md §4). At least 1e-6:
+    /// below it the corrector is asked to converge past rounding at tight
+    /// tolerances (HIRES at rtol 1e-12 runs out of steps at 1e-8).
     pub newton_coef: f64,
 }
 
@@ -202,9 +204,9 @@ impl BdfOptions {
                 self.eta_max_fx
             )));
         }
-        if !(self.newton_coef.is_finite() && self.newton_coef > 0.0 && self.newton_coef <= 1.0) {
+        if !(self.newton_coef.is_finite() && (1e-6..=1.0).contains(&self.newton_coef)) {
             return Err(SolverError::InvalidOption(format!(
-                "bdf.newton_coef must lie in (0, 1], got {}",
+                "bdf.newton_coef must lie in [1e-6, 1], got {:e}",
                 self.newton_coef
             )));
         }
