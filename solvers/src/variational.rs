@@ -269,7 +269,7 @@ impl<H: HybridSystem> Variational<H> {
     /// their static value past `v = 0`, where a slip ends), and at a fixed state
     /// the shifted systems sit on either side of it while `|w| < δ`, as right
     /// after every breakaway: a central difference there averages the two
-    /// slopes (it put the falling-law belt's `∂P/∂vdr` 5e-4 off). So where one
+    /// slopes (it put the falling-law belt's `∂P/∂vdr` 2e-4 off). So where one
     /// shifted system is past a guard of the current mode (`g < 0` of a guard
     /// that ends the mode falling, `g > 0` of a rising one) and the other is not,
     /// the difference is one-sided, from the one that is not.

@@ -106,15 +106,27 @@ pub(crate) fn section_flow(
     sensitivities: bool,
 ) -> Result<(Frame, FlowDerivative<ContactMode>)> {
     let (problem, frame) = Prepared::new(spec)?.split();
-    let t0 = frame.t0;
-    let section = frame.section(t0 + min_time);
     let integrate = if sensitivities { flow_derivative } else { flow };
     let flow_opts = frame.options(opts)?;
-    let request = FlowRequest::new(&opts.method, t0, z, t0 + t_max, &flow_opts)
-        .with_section(section)
-        .with_scale(frame.scale.clone());
-    let fl = integrate(problem, &request)?;
+    let fl = integrate(problem, &section_request(&frame, &opts.method, z, &flow_opts, min_time, t_max))?;
     Ok((frame, fl))
+}
+
+/// The flow from `z` at the frame's initial time to its section (counted from
+/// `min_time` after the start, reached by `t_max` after it), with the frame's
+/// component scales.
+fn section_request<'a>(
+    frame: &Frame,
+    method: &'a str,
+    z: &'a [f64],
+    flow_opts: &'a stickslip_solvers::Options,
+    min_time: f64,
+    t_max: f64,
+) -> FlowRequest<'a> {
+    let t0 = frame.t0;
+    FlowRequest::new(method, t0, z, t0 + t_max, flow_opts)
+        .with_section(frame.section(t0 + min_time))
+        .with_scale(frame.scale.clone())
 }
 
 /// [`section_flow`] with the sensitivities to `z` and to the number parameter
@@ -151,9 +163,7 @@ pub(crate) fn section_flow_in_parameter(
     let (problem, frame) = Prepared::new(spec)?.split();
     let t0 = frame.t0;
     let flow_opts = frame.options(opts)?;
-    let request = FlowRequest::new(&opts.method, t0, z, t0 + t_max, &flow_opts)
-        .with_section(frame.section(t0 + min_time))
-        .with_scale(frame.scale.clone());
+    let request = section_request(&frame, &opts.method, z, &flow_opts, min_time, t_max);
     let half = 0.5 * (p_plus - p_minus);
     let shift = ParameterShift { plus, minus, delta: half, scale: delta.max(p.abs()) };
     let fl = flow_parameter_derivative(problem, shift, &request)?;

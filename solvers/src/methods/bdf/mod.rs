@@ -161,11 +161,11 @@ pub struct BdfOptions {
     /// The corrector's convergence coefficient: Newton stops when its distance
     /// to the corrector's solution is below this fraction of the error-test
     /// tolerance (CVODE's `nlscoef` of `CVodeSetNonlinConvCoef`, default 0.1 there
-    /// and here; in `(0, 1]`). Smaller values converge each step further: fewer
+    /// and here; in `[1e-6, 1]`). Smaller values converge each step further: fewer
     /// error-test failures and fewer steps at equal accuracy on the test set, but a
-    /// less accurate run at equal tolerance (docs/performance.md §4). At least 1e-6:
-    /// below it the corrector is asked to converge past rounding at tight
-    /// tolerances (HIRES at rtol 1e-12 runs out of steps at 1e-8).
+    /// less accurate run at equal tolerance (docs/performance.md §4). Below 1e-6
+    /// the corrector is asked to converge past rounding at tight tolerances (HIRES
+    /// at rtol 1e-12 runs out of steps at 1e-8).
     pub newton_coef: f64,
 }
 

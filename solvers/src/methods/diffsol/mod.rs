@@ -219,7 +219,7 @@ where
         let solver = if B::SPARSE { LinearSolver::Sparse } else { LinearSolver::Dense };
         // The backend decides the storage here; a `linear_solver` asking for
         // another one is refused, not ignored.
-        if !matches!(opts.linear_solver, LinearSolver::Auto) && opts.linear_solver != solver {
+        if opts.linear_solver != LinearSolver::Auto && opts.linear_solver != solver {
             return Err(SolverError::InvalidOption(format!(
                 "{}: linear_solver={} does not apply: diffsol's storage is chosen by diffsol.backend ({} here, {}; \
                  diffsol has no band LU, faer-sparse takes a band as a sparsity pattern)",
