@@ -521,6 +521,9 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
     };
     let fwd = forward_critical(&sweep).filter(|_| !sweep.is_empty());
     let (scale, label) = if args.param == "v0" { (1e3, "v0 [mm/s]".to_string()) } else { (1.0, args.param.clone()) };
+    // The first branch that did not end as it should, for the caption and stdout:
+    // a stalled diagram must not read as a complete one.
+    let partial = all.iter().find(|b| !b.end.complete());
     let caption = format!(
         "{}{}, {} at rtol {}; branches from {} = {} and from the Hopf point{}",
         args.model,
@@ -529,7 +532,7 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
         fmt_num(shooting.rtol),
         args.param,
         fmt_num(args.from),
-        if all.iter().all(|b| b.end.complete()) { "" } else { " (partial: see summary.json)" }
+        if partial.is_none() { "" } else { " (partial: see summary.json)" }
     );
     let ch = chart(&all, &marks, &sweep, fwd, scale, &label, caption);
     let png = crate::plot::png(&ch).map_err(|e| bad(format!("cannot draw bifurcation.png: {e}")))?;
@@ -580,5 +583,8 @@ pub fn run(args: &BifurcationArgs) -> Result<(), CliError> {
         fold_kind.map_or(String::new(), |k| format!(" ({k})")),
         show(hysteresis.map(|h| h.stable_end))
     )?;
+    if let Some(b) = partial {
+        crate::outln!("bifurcation: partial: a branch {}", end_text(&b.end))?;
+    }
     crate::outln!("bifurcation: wrote branch.csv, bifurcation.png, .svg and summary.json to {}", args.out.display())
 }

@@ -804,6 +804,9 @@ fn bifurcation_writes_branch_summary_and_diagram() {
     let slope = 2.0 * 3.0 / (1.15f64 * 1.15);
     assert!((hopf / slope - 1.0).abs() < 1e-10, "{hopf} vs {slope}");
     assert!(s["wall_s"].is_null());
+    // The summary line says whether a branch stopped short, as summary.json does.
+    let partial = s["branches"].as_array().unwrap().iter().any(|b| b["complete"] == false);
+    assert_eq!(stdout(&o).contains("bifurcation: partial: a branch"), partial, "{}", stdout(&o));
 }
 
 /// A value without a Hopf point in the interval gets a row that says so. Belt
